@@ -1,0 +1,30 @@
+# hmps-vv: see README.md.  All targets use the project's virtual environment.
+VENV   ?= .venv
+PYTHON := $(VENV)/bin/python
+
+.PHONY: install test test-slow studies-quick studies bench clean
+
+$(PYTHON):
+	python3 -m venv $(VENV)
+	$(PYTHON) -m pip install --upgrade pip
+
+install: $(PYTHON)
+	$(PYTHON) -m pip install -e '.[test]'
+
+test: install
+	$(PYTHON) -m pytest
+
+test-slow: install
+	$(PYTHON) -m pytest -m slow
+
+studies-quick: install
+	$(PYTHON) -m studies --quick
+
+studies: install
+	$(PYTHON) -m studies
+
+bench: install
+	$(PYTHON) -m benchmarks.step_throughput
+
+clean:
+	rm -rf $(VENV) build *.egg-info .pytest_cache
