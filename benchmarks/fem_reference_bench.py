@@ -1,0 +1,146 @@
+"""Benchmark of the FEM reference on the paper's cantilever and a large-deformation beam.
+
+Prints, per element type and mesh, the tip deflection, dofs and wall time, the
+Richardson-extrapolated value with its GCI, and writes everything to
+``reports/benchmarks/fem_reference.json``.  Run: ``python -m benchmarks.fem_reference_bench``
+(``--quick`` skips the finest meshes and the nonlinear beam).
+
+Scenes (material: the paper's steel, E = 210 GPa, nu = 0.3):
+
+* ``cantilever_face``: 0.16 x 0.02 x 0.02 m, face x = 0 clamped, uniform traction on the
+  face x = L with total P = 1000 N in -z; read-out: mean u_z over the face x = L.
+* ``cantilever_slab``: the particle-side version at l0 = 1 mm: the slab x in [0, 4 l0]
+  clamped (4 particle layers), P spread over the last layer x in [L - l0, L] (volume
+  load); read-out: mean u_z over that layer.
+* ``fixed_fixed_210kN``: same body, slabs of 4 l0 clamped at both ends, 210 kN in -z
+  spread over the two particle layers at mid-span x in [L/2 - l0, L/2 + l0]; read-out:
+  mean u_z over them; St. Venant–Kirchhoff with load steps, and linear for comparison.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import platform
+import time
+from pathlib import Path
+
+import numpy as np
+
+from fem_reference import (Load, Region, Support, build_model, euler_bernoulli_cantilever,
+                           mesh_convergence, region_average, solve_linear, solve_svk,
+                           timoshenko_cantilever, fixed_fixed_midspan)
+from hmps.material import STEEL
+
+INF = np.inf
+L, B, H = 0.16, 0.02, 0.02
+L0 = 1e-3
+P_TIP = 1000.0
+P_MID = 210e3
+OUT = Path(__file__).resolve().parents[1] / "reports" / "benchmarks" / "fem_reference.json"
+
+
+def slab(x0, x1):
+    """Region of all material with x0 <= x <= x1."""
+    return Region((x0, -INF, -INF), (x1, INF, INF))
+
+
+def cantilever_scene(variant):
+    """(supports, loads, read-out region) of the paper's cantilever."""
+    if variant == "face":
+        tip = slab(L, L)
+        return [Support(slab(-INF, 0.0))], [Load(tip, (0, 0, -P_TIP), "face", "tip")], tip
+    tip = slab(L - L0, L)
+    return [Support(slab(-INF, 4 * L0))], [Load(tip, (0, 0, -P_TIP), "volume", "tip")], tip
+
+
+def linear_run(supports, loads, readout, element):
+    """Closure ``run(refine) -> (read-out, n_dof)`` for mesh_convergence (h0 = depth)."""
+    def run(refine):
+        model = build_model((L, B, H), H, element, supports, loads, STEEL, readouts=[readout], refine=refine)
+        res = solve_linear(model)
+        return -region_average(model, res.u, readout, 2), model.n_dof
+    return run
+
+
+LEVELS = {"hex1": (2, 4, 8, 16), "hexs2": (1, 2, 4, 8), "hex2": (1, 2, 3, 4, 6)}
+QUICK_LEVELS = {"hex1": (2, 4, 8), "hexs2": (1, 2, 4), "hex2": (1, 2, 3, 4)}
+
+
+def cantilever_study(variant, quick):
+    """All elements and meshes for one cantilever variant; Richardson on the 3 finest."""
+    supports, loads, readout = cantilever_scene(variant)
+    out = {}
+    for element, levels in (QUICK_LEVELS if quick else LEVELS).items():
+        study = mesh_convergence(linear_run(supports, loads, readout, element), H, levels)
+        rich = study.richardson
+        out[element] = {"elements_through_depth": list(levels), "tip_deflection": study.values,
+                        "n_dof": study.n_dof, "wall_time_s": study.wall_time,
+                        "extrapolated": rich.value, "observed_order": rich.order, "gci_fine": rich.gci_fine,
+                        "asymptotic_ratio": rich.asymptotic_ratio,
+                        "study_wall_time_s": sum(study.wall_time[-3:])}
+        for k, v, n, t in zip(levels, study.values, study.n_dof, study.wall_time):
+            print(f"  {variant:5s} {element:6s} k={k:2d} dofs={n:7d} tip={v:.6e} m  t={t:6.2f} s")
+        print(f"  {variant:5s} {element:6s} Richardson: {rich.value:.6e} m  p={rich.order:.2f}  "
+              f"GCI={100 * rich.gci_fine:.3f} %  (3 finest: {sum(study.wall_time[-3:]):.1f} s)")
+    return out
+
+
+def fixed_fixed_study(quick):
+    """SVK and linear mid-span deflection of the fixed-fixed beam under 210 kN (HexS2)."""
+    mid = slab(L / 2 - L0, L / 2 + L0)
+    supports = [Support(slab(-INF, 4 * L0)), Support(slab(L - 4 * L0, INF))]
+    loads = [Load(mid, (0, 0, -P_MID), "volume", "midspan")]
+    h0 = 0.008
+    levels = (1, 2) if quick else (1, 2, 3)
+    rows = {"svk": [], "linear": []}
+
+    def run_kind(kind):
+        def run(refine):
+            model = build_model((L, B, H), h0, "hexs2", supports, loads, STEEL, readouts=[mid], refine=refine)
+            if kind == "svk":
+                res = solve_svk(model, n_steps=2)
+                rows[kind].append([{"load_factor": s.load_factor, "iterations": s.iterations,
+                                    "residuals": s.residuals} for s in res.steps])
+            else:
+                res = solve_linear(model)
+            return -region_average(model, res.u, mid, 2), model.n_dof
+        return run
+
+    out = {"element": "hexs2", "h0": h0, "elements_through_depth": [round(H / h0) * r for r in levels]}
+    for kind in ("linear", "svk"):
+        if len(levels) < 3:
+            break
+        study = mesh_convergence(run_kind(kind), h0, levels)
+        r = study.richardson
+        out[kind] = {"deflection": study.values, "n_dof": study.n_dof, "wall_time_s": study.wall_time,
+                     "extrapolated": r.value, "observed_order": r.order, "gci_fine": r.gci_fine}
+        for v, n, t in zip(study.values, study.n_dof, study.wall_time):
+            print(f"  fixed-fixed {kind:6s} dofs={n:7d} mid={v:.6e} m  t={t:6.2f} s")
+        print(f"  fixed-fixed {kind:6s} Richardson: {r.value:.6e} m  p={r.order:.2f}  GCI={100 * r.gci_fine:.3f} %")
+    out["newton_steps"] = rows["svk"]
+    out["beam_theory_linear"] = fixed_fixed_midspan(P_MID, L - 8 * L0, B, H, STEEL)
+    return out
+
+
+def main(argv=None):
+    """Run the benchmark and write the JSON report."""
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="coarser meshes, no nonlinear beam")
+    args = ap.parse_args(argv)
+    t0 = time.perf_counter()
+    report = {"machine": platform.platform(), "processor": platform.processor(), "load_N": P_TIP,
+              "euler_bernoulli": euler_bernoulli_cantilever(P_TIP, L, B, H, STEEL),
+              "timoshenko": timoshenko_cantilever(P_TIP, L, B, H, STEEL)}
+    print(f"Euler-Bernoulli {report['euler_bernoulli']:.6e} m, Timoshenko {report['timoshenko']:.6e} m")
+    for variant in ("face", "slab"):
+        report[f"cantilever_{variant}"] = cantilever_study(variant, args.quick)
+    if not args.quick:
+        report["fixed_fixed_210kN"] = fixed_fixed_study(args.quick)
+    report["total_wall_time_s"] = time.perf_counter() - t0
+    OUT.parent.mkdir(parents=True, exist_ok=True)
+    OUT.write_text(json.dumps(report, indent=2, default=float))
+    print(f"total {report['total_wall_time_s']:.1f} s -> {OUT}")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,142 @@
+"""From a scene (body, supports, loads) to a discrete FEM model.
+
+:func:`build_model` is the single mapping of the region contract (see :mod:`.regions`)
+onto a structured hexahedral mesh: the mesh gets node planes at every region bound,
+supports become constrained dofs, loads become a consistent external force vector.
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+from skfem import CellBasis, FacetBasis, LinearForm
+
+from hmps.errors import InputError
+from hmps.material import Material
+
+from .assembly import Scatter
+from .elements import element_spec, gradients, scalar_basis, vector_element_dofs
+from .mesh import REL_TOL, box_mesh, check_aligned, elements_in, facets_in, on_boundary, points_in
+from .regions import Load, Support, check_body, check_load, check_support, flat_axes
+
+
+@LinearForm
+def _unit(v, w):
+    return v
+
+
+@dataclass
+class FemModel:
+    """A meshed scene: mesh, scalar basis, reference gradients, constraints and loads.
+
+    Global dof ``3 s + c`` is displacement component c at scalar dof s (a node).
+    """
+
+    size: np.ndarray
+    element: str
+    material: Material
+    mesh: object
+    basis: CellBasis
+    G: np.ndarray
+    dx: np.ndarray
+    edofs: np.ndarray
+    fixed: np.ndarray
+    free: np.ndarray
+    f_ext: np.ndarray
+    build_time: float
+    _scatter: Scatter | None = field(default=None, repr=False)
+
+    @property
+    def n_dof(self) -> int:
+        """Total number of displacement unknowns (before constraints)."""
+        return 3 * self.basis.N
+
+    @property
+    def degree(self) -> int:
+        """Polynomial degree of the element."""
+        return element_spec(self.element).degree
+
+    @property
+    def scatter(self) -> Scatter:
+        """Global sparsity pattern (built on first use, then reused by every assembly)."""
+        if self._scatter is None:
+            self._scatter = Scatter(self.edofs, self.n_dof)
+        return self._scatter
+
+
+def volume_weights(model_mesh, element: str, elements: np.ndarray) -> np.ndarray:
+    """Consistent nodal weights w_s = integral of basis function s over ``elements``."""
+    spec = element_spec(element)
+    basis = CellBasis(model_mesh, spec.factory(), intorder=spec.intorder, elements=elements)
+    return _unit.assemble(basis)
+
+
+def face_weights(model_mesh, element: str, facets: np.ndarray) -> np.ndarray:
+    """Consistent nodal weights w_s = integral of basis function s over ``facets``."""
+    spec = element_spec(element)
+    basis = FacetBasis(model_mesh, spec.factory(), intorder=spec.intorder, facets=facets)
+    return _unit.assemble(basis)
+
+
+def load_vector(mesh, basis, element: str, load: Load) -> np.ndarray:
+    """External nodal force vector (3 N,) of one load; total force equals ``load.force``."""
+    name = f"load {load.name!r}"
+    force = np.asarray(load.force)
+    f = np.zeros(3 * basis.N)
+    if load.kind == "point":
+        if not np.all(np.isfinite(load.region.lo + load.region.hi)):
+            raise InputError(name, f"a point load needs a bounded region (its centre is the point), got {load.region}")
+        centre = 0.5 * (np.asarray(load.region.lo) + np.asarray(load.region.hi))
+        vertex = int(np.argmin(np.sum((mesh.p - centre[:, None]) ** 2, axis=0)))
+        s = int(basis.nodal_dofs[0, vertex])
+        f[3 * s:3 * s + 3] = force
+        return f
+    if load.kind == "volume":
+        w = volume_weights(mesh, element, elements_in(mesh, load.region, name))
+    else:
+        facets = facets_in(mesh, load.region, name)
+        if not on_boundary(mesh, facets):
+            raise InputError(name, f"a face load needs a plane on the body boundary, got {load.region}")
+        w = face_weights(mesh, element, facets)
+    f.reshape(-1, 3)[:] = np.outer(w / w.sum(), force)  # w.sum() is the region volume / area
+    return f
+
+
+def support_dofs(mesh, basis, support: Support, name: str) -> np.ndarray:
+    """Global dofs fixed by one support: listed components at all dof locations in the region."""
+    check_aligned(mesh, support.region, name)
+    tol = REL_TOL * float(np.max(mesh.p.max(axis=1)))
+    nodes = np.flatnonzero(points_in(basis.doflocs, support.region, tol))
+    if nodes.size == 0:
+        raise InputError(name, f"no node lies inside the support region {support.region}")
+    return (3 * nodes[:, None] + np.asarray(support.components)[None, :]).ravel()
+
+
+def scene_regions(supports, loads, readouts=()) -> list:
+    """All regions of a scene whose bounds must be node planes."""
+    return [s.region for s in supports] + [ld.region for ld in loads if ld.kind != "point"] + list(readouts)
+
+
+def build_model(size, h: float, element: str, supports, loads, material: Material = Material(),
+                readouts=(), refine: int = 1) -> FemModel:
+    """Mesh the body ``size`` with target element edge ``h / refine`` and apply the scene.
+
+    ``readouts`` are extra regions (read-out boxes or planes) to align node planes with.
+    """
+    t0 = time.perf_counter()
+    element_spec(element)
+    size = check_body(size)
+    supports = [check_support(s, i) for i, s in enumerate(supports)]
+    loads = [check_load(ld, i) for i, ld in enumerate(loads)]
+    if not supports:
+        raise InputError("supports", "at least one support is needed for a static solve")
+    mesh = box_mesh(size, h, scene_regions(supports, loads, readouts), refine)
+    basis = scalar_basis(mesh, element)
+    fixed = np.unique(np.concatenate([support_dofs(mesh, basis, s, f"supports[{i}]") for i, s in enumerate(supports)]))
+    f = np.zeros(3 * basis.N)
+    for ld in loads:
+        f += load_vector(mesh, basis, element, ld)
+    free = np.setdiff1d(np.arange(3 * basis.N), fixed)
+    return FemModel(size, element.lower(), material, mesh, basis, gradients(basis), basis.dx,
+                    vector_element_dofs(basis), fixed, free, f, time.perf_counter() - t0)

@@ -1,0 +1,78 @@
+"""Stress measures (PK2, Cauchy, von Mises) and .vtu output with meshio.
+
+Stresses are evaluated at the quadrature points; element (cell) values are the
+volume-weighted averages over an element's points, nodal values the mean of the cell
+values of the elements sharing a vertex.  Cell averaging is used instead of an L2
+projection because the projected von Mises stress overshoots (negative minima,
+reference-notes).  ``kinematics="linear"`` uses the small-strain measures (PK2 = Cauchy
+= C : eps), ``"green"`` the SVK law with F = I + grad u.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from hmps.errors import InputError
+
+from .assembly import deformation_gradient, svk_stress
+from .model import FemModel
+
+
+def von_mises(sigma: np.ndarray) -> np.ndarray:
+    """Von Mises equivalent stress sqrt(3/2 s:s) of stress tensors (..., 3, 3)."""
+    dev = sigma - np.trace(sigma, axis1=-2, axis2=-1)[..., None, None] * np.eye(3) / 3.0
+    return np.sqrt(1.5 * np.einsum("...ij,...ij->...", dev, dev))
+
+
+def quadrature_stresses(model: FemModel, u: np.ndarray, kinematics: str = "green") -> dict:
+    """F, PK2 S, Cauchy sigma and their von Mises values at every quadrature point."""
+    mat = model.material
+    ue = u[model.edofs].reshape(model.edofs.shape[0], -1, 3)
+    F = deformation_gradient(model.G, ue)
+    if kinematics == "green":
+        S = svk_stress(F, mat.mu, mat.lam)
+        J = np.linalg.det(F)
+        sigma = F @ S @ np.swapaxes(F, -1, -2) / J[..., None, None]
+    elif kinematics == "linear":
+        H = F - np.eye(3)
+        eps = 0.5 * (H + np.swapaxes(H, -1, -2))
+        S = 2.0 * mat.mu * eps + mat.lam * np.trace(eps, axis1=-2, axis2=-1)[..., None, None] * np.eye(3)
+        sigma = S
+    else:
+        raise InputError("kinematics", f"kinematics must be 'green' or 'linear', got {kinematics!r}")
+    return {"F": F, "pk2": S, "cauchy": sigma, "von_mises": von_mises(sigma), "von_mises_pk2": von_mises(S)}
+
+
+def cell_average(model: FemModel, values: np.ndarray) -> np.ndarray:
+    """Volume average over each element of a quadrature-point field (ne, nq, ...)."""
+    w = model.dx / model.dx.sum(axis=1, keepdims=True)
+    return np.einsum("eq,eq...->e...", w, values)
+
+
+def nodal_average(model: FemModel, cell_values: np.ndarray) -> np.ndarray:
+    """Mean of cell values over the elements sharing each mesh vertex, shape (n_vertices, ...)."""
+    t = model.mesh.t
+    flat = cell_values.reshape(cell_values.shape[0], -1)
+    sums = np.zeros((model.mesh.nvertices, flat.shape[1]))
+    np.add.at(sums, t.ravel(), np.repeat(flat[None], t.shape[0], axis=0).reshape(-1, flat.shape[1]))
+    counts = np.bincount(t.ravel(), minlength=model.mesh.nvertices)
+    return (sums / counts[:, None]).reshape((model.mesh.nvertices,) + cell_values.shape[1:])
+
+
+def vertex_displacement(model: FemModel, u: np.ndarray) -> np.ndarray:
+    """Displacement at the mesh vertices (n_vertices, 3)."""
+    return u.reshape(-1, 3)[model.basis.nodal_dofs[0]]
+
+
+def write_vtu(path, model: FemModel, u: np.ndarray, kinematics: str = "green") -> None:
+    """Write displacement, cell and nodal PK2/Cauchy/von Mises fields to a .vtu file."""
+    from skfem.io.meshio import to_meshio
+    import meshio
+
+    st = quadrature_stresses(model, u, kinematics)
+    cells = {k: cell_average(model, st[k]) for k in ("pk2", "cauchy", "von_mises", "von_mises_pk2")}
+    point_data = {"displacement": vertex_displacement(model, u),
+                  "von_mises": nodal_average(model, cells["von_mises"])}
+    cell_data = {"pk2": [cells["pk2"].reshape(-1, 9)], "cauchy": [cells["cauchy"].reshape(-1, 9)],
+                 "von_mises": [cells["von_mises"]], "von_mises_pk2": [cells["von_mises_pk2"]]}
+    mesh = to_meshio(model.mesh, point_data=point_data, cell_data=cell_data, encode_cell_data=False)
+    meshio.write(str(path), mesh)

@@ -1,0 +1,165 @@
+"""Geometrically nonlinear St. Venant–Kirchhoff statics (total Lagrangian).
+
+Same law as HMPS (eq. 7 of the paper): S = 2 mu E + lam tr(E) I, E = (F^T F - I) / 2,
+first Piola–Kirchhoff P = F S.  Residual ``R(u) = f_int(u) - lambda f_ext`` with
+``f_int = int P : grad N dV``; consistent tangent from :mod:`.assembly` (checked against
+finite differences in the tests).  Loads are dead loads (fixed reference direction and
+magnitude), as on the particle side.
+
+Newton with load steps: lambda goes 0 -> 1 in ``n_steps`` increments; each increment is
+solved by full Newton with an energy line search (``_line_search``).  If an increment does not
+converge in ``max_iter`` iterations (or the residual blows up), the increment is halved
+and retried from the last converged state (cut-back); after ``max_cutbacks`` halvings in
+a row the solve raises :class:`NotConvergedError` carrying the step reports.
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from hmps.errors import InputError, NotConvergedError
+
+from .assembly import svk_element_forces, svk_element_tangents
+from .linear import reduced_system, solve_reduced
+from .model import FemModel
+from .solvers import DEFAULT_RTOL
+
+NEWTON_RTOL = 1e-8
+"""Newton stops when |R_free| <= rtol |lambda f_ext,free| (the linear solve's own floor is ~1e-10)."""
+
+ALPHA_MIN = 0.05
+"""Smallest step length the line search may return (below it the increment is cut back)."""
+
+BLOW_UP = 1e6
+"""Residual growth over the increment's first residual that counts as divergence."""
+
+
+@dataclass
+class StepReport:
+    """One converged (or failed) load increment: factor, Newton iterations, residual history."""
+
+    load_factor: float
+    iterations: int
+    residuals: list
+    step_lengths: list
+    converged: bool
+    wall_time: float
+
+
+@dataclass
+class SvkResult:
+    """Final displacement and the per-increment convergence reports."""
+
+    model: FemModel
+    u: np.ndarray
+    steps: list = field(default_factory=list)
+    wall_time: float = 0.0
+
+
+def _element_dofs(model: FemModel, u: np.ndarray) -> np.ndarray:
+    return u[model.edofs].reshape(model.edofs.shape[0], -1, 3)
+
+
+def internal_force(model: FemModel, u: np.ndarray) -> np.ndarray:
+    """Global internal force vector f_int(u) (3 N,)."""
+    mat = model.material
+    fe = svk_element_forces(model.G, model.dx, _element_dofs(model, u), mat.mu, mat.lam)
+    return np.bincount(model.edofs.ravel(), weights=fe.reshape(fe.shape[0], -1).ravel(), minlength=model.n_dof)
+
+
+def tangent(model: FemModel, u: np.ndarray):
+    """Consistent tangent d f_int / d u (CSR, all dofs)."""
+    mat = model.material
+    return model.scatter.matrix(svk_element_tangents(model.G, model.dx, _element_dofs(model, u), mat.mu, mat.lam))
+
+
+def residual(model: FemModel, u: np.ndarray, load_factor: float) -> np.ndarray:
+    """Out-of-balance force on the free dofs, f_int(u) - load_factor f_ext."""
+    return (internal_force(model, u) - load_factor * model.f_ext)[model.free]
+
+
+def _line_search(model, u, du, lam, r, max_evals=5):
+    """Energy line search: step length alpha with |R(u + alpha du) . du| small.
+
+    With dead loads the problem has a potential Pi(u) whose directional derivative along
+    du is g(alpha) = R(u + alpha du) . du, with g(0) < 0 (du is a descent direction).  The
+    full step is kept unless g(1) > 0 and |g(1)| > |g(0)| / 2 (the energy would rise back);
+    then regula falsi on [0, 1] finds the energy minimum along du, alpha >= ALPHA_MIN.
+    A residual-norm (Armijo) search was tried first and crawled on bending problems, where
+    the full Newton step temporarily raises |R| but lowers the energy.
+    """
+    def trial(alpha):
+        v = u.copy()
+        v[model.free] += alpha * du
+        rv = residual(model, v, lam)
+        return v, rv, float(rv @ du)
+
+    g0 = float(r @ du)
+    lo, g_lo = 0.0, g0
+    hi = 1.0
+    v, rv, g_hi = trial(hi)
+    if not np.isfinite(g_hi) or g_hi <= 0.0 or abs(g_hi) <= 0.5 * abs(g0):
+        return v, rv, float(np.linalg.norm(rv)), hi
+    alpha = hi
+    for _ in range(max_evals):
+        alpha = max(ALPHA_MIN, lo - g_lo * (hi - lo) / (g_hi - g_lo))
+        v, rv, g = trial(alpha)
+        if abs(g) <= 0.5 * abs(g0) or alpha == ALPHA_MIN:
+            break
+        if g < 0.0:
+            lo, g_lo = alpha, g
+        else:
+            hi, g_hi = alpha, g
+    return v, rv, float(np.linalg.norm(rv)), alpha
+
+
+def newton_increment(model, u, lam, rtol, max_iter, method):
+    """Newton iterations at fixed load factor ``lam`` from ``u``; returns (u, StepReport)."""
+    t0 = time.perf_counter()
+    ref = max(np.linalg.norm(lam * model.f_ext[model.free]), np.finfo(float).tiny)
+    r = residual(model, u, lam)
+    norms, alphas = [float(np.linalg.norm(r))], []
+    for it in range(1, max_iter + 1):
+        if norms[-1] <= rtol * ref:
+            return u, StepReport(lam, it - 1, norms, alphas, True, time.perf_counter() - t0)
+        A, _ = reduced_system(model, tangent(model, u), np.zeros(model.n_dof))
+        try:
+            du, _ = solve_reduced(model, A, -r, method, DEFAULT_RTOL)
+        except NotConvergedError:
+            break  # singular/indefinite tangent: treat as a failed increment
+        u, r, rn, alpha = _line_search(model, u, du, lam, r)
+        norms.append(float(rn))
+        alphas.append(alpha)
+        if not np.isfinite(rn) or rn > BLOW_UP * norms[0]:
+            break
+    converged = norms[-1] <= rtol * ref
+    return u, StepReport(lam, len(alphas), norms, alphas, converged, time.perf_counter() - t0)
+
+
+def solve_svk(model: FemModel, n_steps: int = 5, rtol: float = NEWTON_RTOL, max_iter: int = 20,
+              max_cutbacks: int = 6, method: str = "auto", verbose: bool = False) -> SvkResult:
+    """Load-stepped Newton solve of the SVK problem to the full load (lambda = 1)."""
+    if int(n_steps) != n_steps or n_steps < 1:
+        raise InputError("n_steps", f"number of load steps must be a positive integer, got {n_steps!r}")
+    t0 = time.perf_counter()
+    u = np.zeros(model.n_dof)
+    lam, dlam, cutbacks = 0.0, 1.0 / n_steps, 0
+    steps = []
+    while lam < 1.0 - 1e-12:
+        target = min(1.0, lam + dlam)
+        u_new, rep = newton_increment(model, u, target, rtol, max_iter, method)
+        steps.append(rep)
+        if verbose:
+            print(f"  lambda={target:.4f} it={rep.iterations} |R|={rep.residuals[-1]:.3e} ok={rep.converged}")
+        if rep.converged:
+            u, lam, cutbacks = u_new, target, 0
+            continue
+        cutbacks += 1
+        if cutbacks > max_cutbacks:
+            raise NotConvergedError(f"SVK Newton failed at load factor {target:.5f} after {max_cutbacks} "
+                                    f"cut-backs (last residual {rep.residuals[-1]:.3e})",
+                                    stats=SvkResult(model, u, steps, time.perf_counter() - t0))
+        dlam *= 0.5
+    return SvkResult(model, u, steps, time.perf_counter() - t0)

@@ -1,0 +1,71 @@
+"""The paper's scenes as parameterised functions (seed paper, Tables 1-2).
+
+Each docstring states the claim the case checks and its reference; the defaults are
+the paper's where it gives them and a documented choice where it does not.
+"""
+from hmps.lattice import Region, slab
+from hmps.material import STEEL, Material
+
+from .scene import Load, Readout, Scene, Support
+
+
+def layer(axis: int, index: int, l0: float, count: int = 1) -> Region:
+    """Slab holding particle layers ``index .. index+count-1`` along ``axis``."""
+    return slab(axis, index * l0, (index + count) * l0)
+
+
+def axial_bar(l0: float = 1e-3, length: float = 0.04, width: float = 0.01, force: float = 5000.0,
+              material: Material = STEEL) -> Scene:
+    """Axial bar (paper Fig. 1, Table 1).
+
+    Claim: the elongation between the first and last particle layers equals
+    ``delta_e = P L / (E A)`` with ``L = length - l0`` (centre to centre, 39 l0 in the
+    paper) and the axial stress ``sigma_e = P / A``.
+    Set-up: the first particle layer held in x only (lateral contraction free, so no
+    Poisson restraint), the total force P in +x spread over the last layer.
+    Read-outs: ``delta`` = mean u_x of the last layer minus that of the first (zero,
+    it is held); ``sigma`` = mean Cauchy sigma_xx over the layer at mid-length.
+    Reference: Table 1 of the seed paper, delta/delta_e = 0.9838 (DR), 0.9835 (DLI).
+    """
+    n = round(length / l0)
+    A = width * width
+    end = layer(0, n - 1, l0)
+    start = layer(0, 0, l0)
+    return Scene(
+        name="axial", size=(length, width, width), l0=l0, material=material,
+        supports=(Support(start, "x"),), loads=(Load(end, (force, 0.0, 0.0)),),
+        readouts={"delta": Readout(end, "x", relative_to=start),
+                  "sigma": Readout(layer(0, n // 2, l0), (0, 0), "stress")},
+        theory={"delta": force * (length - l0) / (material.E * A), "sigma": force / A},
+        claim="elongation P L/(E A) and stress P/A of a bar in uniaxial tension",
+        monitor="delta")
+
+
+def shear_block(l0: float = 1e-3, size: float = 0.02, force: float = 2000.0, clamp_layers: int = 4,
+                guided: bool = True, material: Material = STEEL) -> Scene:
+    """Shear block (paper Fig. 2, Table 2).
+
+    Claim: the loaded end slides by ``delta_e = P L / (G A)`` with ``L = size`` and
+    ``A = size^2`` (the paper's definition), under the shear stress ``tau_e = P / A``.
+    Set-up: ``clamp_layers`` particle layers at x = 0 held in x, y, z; the total force P
+    in +y spread over the last layer.  The paper does not say how the loaded end is
+    held: ``guided=True`` holds the last layer in x and z (it slides in y without
+    rotating), ``guided=False`` leaves it free, which adds bending (about 1.8 delta_e).
+    Read-outs: ``delta`` = mean u_y of the last layer; ``tau`` = mean Cauchy sigma_xy
+    over the layer at mid-length.
+    Reference: Table 2 of the seed paper, delta/delta_e = 1.0092 (DR), 1.0088 (DLI).
+    """
+    n = round(size / l0)
+    end = layer(0, n - 1, l0)
+    supports = [Support(layer(0, 0, l0, clamp_layers), "xyz")]
+    if guided:
+        supports.append(Support(end, "xz"))
+    A = size * size
+    return Scene(
+        name="shear_guided" if guided else "shear_free", size=(size, size, size), l0=l0,
+        material=material, supports=tuple(supports), loads=(Load(end, (0.0, force, 0.0)),),
+        readouts={"delta": Readout(end, "y"),
+                  "tau": Readout(layer(0, (n + clamp_layers) // 2, l0), (0, 1), "stress")},
+        theory={"delta": force * size / (material.mu * A), "tau": force / A},
+        claim="shear slip P L/(G A) and shear stress P/A of a block loaded on its end",
+        monitor="delta")
