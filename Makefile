@@ -25,6 +25,7 @@ studies: install
 
 bench: install
 	$(PYTHON) -m benchmarks.step_throughput
+	$(PYTHON) -m benchmarks.fem_reference_bench
 
 clean:
 	rm -rf $(VENV) build *.egg-info .pytest_cache
