@@ -50,12 +50,18 @@ class StaticResult:
     ramp_time: float
     history: np.ndarray = field(repr=False)  # read-out after every step
     energies: list = field(default_factory=list, repr=False)  # (t, {...}) per window if asked
+    force_evaluations: int | None = None  # None: one a step (the dynamic protocols)
+    iterations: int | None = None  # Newton iterations (solve_static "nk"); None: = steps
+    info: dict = field(default_factory=dict, repr=False)  # solver-specific figures
 
     @property
     def stats(self) -> dict:
         """The numbers a report needs to say how this answer converged."""
-        return {k: getattr(self, k) for k in ("method", "steps", "sim_time", "wall_time", "residual",
-                                             "readout_change", "dt", "nu_mps", "ramp_time")}
+        out = {k: getattr(self, k) for k in ("method", "steps", "sim_time", "wall_time", "residual",
+                                            "readout_change", "dt", "nu_mps", "ramp_time")}
+        out["force_evaluations"] = self.steps if self.force_evaluations is None else self.force_evaluations
+        out["iterations"] = self.steps if self.iterations is None else self.iterations
+        return out
 
 
 def transit_time(model: ParticleModel) -> float:
@@ -131,3 +137,43 @@ def solve_dynamic(model: ParticleModel, monitor: Monitor, method: str = "dr", nu
             f"{tol_u:g} or residual {residual:.2e} > {tol_res:g}); raise max_steps or adjust nu_mps",
             stats=result.stats)
     return result
+
+
+# --- one interface for every static solver -------------------------------------------------
+
+STATIC_METHODS = ("dr", "dli", "kd", "adr", "nk")
+
+
+def solve_static(model: ParticleModel, monitor: Monitor, method: str = "nk", **options) -> StaticResult:
+    """Static equilibrium of ``model`` by any solver, as a :class:`StaticResult`.
+
+    * ``"dr"``, ``"dli"``: the paper's viscous dynamic relaxation / dynamic load increment
+      (:func:`solve_dynamic`; options ``nu_mps``, ``dt``, ``ramp_time``, ``tol_u``, ``tol_res``, ...);
+    * ``"kd"``: kinetic damping (:func:`hmps.kinetic_damping.kinetic_damping`; options
+      ``mass`` ("gershgorin" | "physical"), ``dt``, ``mass_safety``, ``tol_u``, ``tol_res``,
+      ``window``, ``max_steps``, ``ea``);
+    * ``"adr"``: adaptive dynamic relaxation (:func:`hmps.adaptive_dr.adaptive_dr`, same options);
+    * ``"nk"``: Newton-Krylov (:func:`hmps.newton_krylov.newton_krylov`; options
+      ``load_steps``, ``tol_res``, ``krylov`` ("cg" | "minres"), ``preconditioner``
+      ("fem" | "tangent" | "jacobi" | "none"), ``ea``, ``max_newton``, ``max_krylov``).
+
+    ``steps`` counts time steps (pseudo-steps for kd/adr, Krylov iterations for nk),
+    ``force_evaluations`` internal-force evaluations (a tangent product counted as one).
+    """
+    if method in METHODS:
+        r = solve_dynamic(model, monitor, method=method, **options)
+        r.info = {"steps_per_force_evaluation": 1}
+        return r
+    if method not in STATIC_METHODS:
+        raise InputError("method", f"unknown method {method!r}; choose one of {STATIC_METHODS}")
+    if method == "nk":
+        from .newton_krylov import newton_krylov
+        out = newton_krylov(model, monitor, **options)
+        return StaticResult(method, out["u"], out["readout"], out["info"]["krylov_total"], 0.0,
+                            out["wall_time"], out["residual"], math.nan, math.nan, 0.0, 0.0,
+                            out["history"], [], out["force_evaluations"], out["iterations"], out["info"])
+    from .adaptive_dr import MODE_ADR, MODE_KINETIC, pseudo_dynamic
+    out = pseudo_dynamic(model, monitor, MODE_ADR if method == "adr" else MODE_KINETIC, **options)
+    return StaticResult(method, out["u"], out["readout"], out["steps"], 0.0, out["wall_time"],
+                        out["residual"], out["readout_change"], out["dt"], 0.0, 0.0, out["history"],
+                        [], out["force_evaluations"], out["steps"], out["info"])

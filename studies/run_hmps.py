@@ -33,7 +33,7 @@ def read(model: ParticleModel, scene: Scene, u: np.ndarray) -> dict:
     values, sigma = {}, None
     for name, r in scene.readouts.items():
         if r.quantity == "displacement":
-            values[name] = evaluate(displacement_monitor(model, r), u)
+            values[name] = r.scale * evaluate(displacement_monitor(model, r), u)
         else:
             sigma = stresses(model, u)["cauchy"] if sigma is None else sigma
             idx = model.particles_in(r.region, f"read-out {name}")
@@ -43,8 +43,8 @@ def read(model: ParticleModel, scene: Scene, u: np.ndarray) -> dict:
 
 def solve(scene: Scene, method: str = "dr", re_factor: float = 2.1, weight: str = "eq4",
           ea: float = 0.0, **solver_options):
-    """Static solution of ``scene`` by ``method``; returns (read-outs, StaticResult)."""
+    """Static solution of ``scene`` by ``method``; returns (read-outs, StaticResult, model)."""
     model = build_model(scene, re_factor, weight, ea)
     monitor = displacement_monitor(model, scene.readouts[scene.monitor])
     result = solve_dynamic(model, monitor, method=method, **solver_options)
-    return read(model, scene, result.u), result
+    return read(model, scene, result.u), result, model

@@ -37,6 +37,7 @@ class Readout:
     component: object
     quantity: str = "displacement"
     relative_to: Region | None = None
+    scale: float = 1.0  # e.g. -1 to report a downward deflection as positive
 
 
 @dataclass(frozen=True)
@@ -54,3 +55,4 @@ class Scene:
     claim: str = ""
     nonlinear: bool = False
     monitor: str = ""  # the read-out that decides convergence of a dynamic run
+    fem_supports: tuple = ()  # FEM-only supports removing rigid-body modes (exact by symmetry)

@@ -25,6 +25,11 @@ def axial_bar(l0: float = 1e-3, length: float = 0.04, width: float = 0.01, force
     Poisson restraint), the total force P in +x spread over the last layer.
     Read-outs: ``delta`` = mean u_x of the last layer minus that of the first (zero,
     it is held); ``sigma`` = mean Cauchy sigma_xx over the layer at mid-length.
+    FEM: the lateral rigid-body modes left free by an x-only support are removed by the
+    symmetry planes y = width/2 (u_y = 0) and z = width/2 (u_z = 0), exact for this load.
+    On the same boundary-value problem the continuum elongation is P (L - 5/3 l0)/(E A)
+    (held slab [0, l0], load spread over the slab [L - l0, L] and read as its volume
+    average), 0.983 delta_e at l0 = 1 mm: the reason the paper's ratio is below 1.
     Reference: Table 1 of the seed paper, delta/delta_e = 0.9838 (DR), 0.9835 (DLI).
     """
     n = round(length / l0)
@@ -38,7 +43,8 @@ def axial_bar(l0: float = 1e-3, length: float = 0.04, width: float = 0.01, force
                   "sigma": Readout(layer(0, n // 2, l0), (0, 0), "stress")},
         theory={"delta": force * (length - l0) / (material.E * A), "sigma": force / A},
         claim="elongation P L/(E A) and stress P/A of a bar in uniaxial tension",
-        monitor="delta")
+        monitor="delta",
+        fem_supports=(Support(slab(1, width / 2, width / 2), "y"), Support(slab(2, width / 2, width / 2), "z")))
 
 
 def shear_block(l0: float = 1e-3, size: float = 0.02, force: float = 2000.0, clamp_layers: int = 4,
@@ -69,3 +75,38 @@ def shear_block(l0: float = 1e-3, size: float = 0.02, force: float = 2000.0, cla
         theory={"delta": force * size / (material.mu * A), "tau": force / A},
         claim="shear slip P L/(G A) and shear stress P/A of a block loaded on its end",
         monitor="delta")
+
+
+def cantilever(l0: float = 1e-3, length: float = 0.16, depth: float = 0.02, force: float = 5e-3,
+               clamp_layers: int = 4, material: Material = STEEL) -> Scene:
+    """Cantilever under a tip load (paper Fig. 4, Table 3, Fig. 3).
+
+    Claim: the tip deflection of a clamped beam of square section; the paper compares it
+    with ``delta_EB = P L^3 / (3 E I)`` (its "theory" column reproduces this with L the
+    span and P = 5 mN, the load its numbers imply; the load is not stated).
+    Set-up: ``clamp_layers`` particle layers held in x, y, z *behind* the span: the body
+    is ``length + clamp_layers l0`` long, clamped over ``[0, clamp_layers l0]``, and the
+    total force P in -z is spread over the last layer.  The paper does not say where its
+    clamped layers lie; with them inside the span, FEM of the same problem gives only
+    0.70 x theory at l0 = 4 mm and L = 0.16 m (the clamp is 16 mm long), while the paper's
+    HMPS is 1.42 x theory there.  Behind the span, FEM is ~1.0 x theory and the paper's
+    1.42 is HMPS's own softness, which is what this harness measures.
+    Read-out: ``tip`` = mean u_z of the last layer, sign flipped (downward positive).
+    Theory: Euler–Bernoulli and Timoshenko (shear coefficient 5/6) with L = ``length``.
+    Reference: Table 3 of the seed paper.
+    """
+    n = round(length / l0) + clamp_layers
+    tip = layer(0, n - 1, l0)
+    I = depth ** 4 / 12
+    A = depth * depth
+    eb = force * length ** 3 / (3 * material.E * I)
+    return Scene(
+        name="cantilever", size=(n * l0, depth, depth), l0=l0, material=material,
+        supports=(Support(layer(0, 0, l0, clamp_layers), "xyz"),), loads=(Load(tip, (0.0, 0.0, -force)),),
+        readouts={"tip": Readout(tip, "z", scale=-1.0)},
+        theory={"tip": eb, "tip_timoshenko": eb + force * length / (5 / 6 * material.mu * A)},
+        claim="tip deflection of a clamped beam under a tip load", monitor="tip")
+
+
+SCENES = {"axial_bar": axial_bar, "shear_block": shear_block, "cantilever": cantilever}
+"""Scene factories by name (case parameters refer to scenes by these names)."""

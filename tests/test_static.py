@@ -10,7 +10,7 @@ from hmps.static import solve_dynamic
 
 
 def delta_ratio(scene, method, **options):
-    values, result = solve(scene, method, **options)
+    values, result, _ = solve(scene, method, **options)
     return values["delta"] / scene.theory["delta"], values, result
 
 
