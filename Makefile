@@ -26,6 +26,7 @@ studies: install
 bench: install
 	$(PYTHON) -m benchmarks.step_throughput
 	$(PYTHON) -m benchmarks.fem_reference_bench
+	$(PYTHON) -m benchmarks.static_solvers
 
 clean:
 	rm -rf $(VENV) build *.egg-info .pytest_cache

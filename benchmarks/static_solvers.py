@@ -1,19 +1,26 @@
 """Static solvers on the cantilever 0.16 x 0.02 x 0.02 m (re = 2.1 l0, 4 clamped layers,
 P = 100 N on the end layer: linear range), at several spacings.
 
-For each spacing: the converged reference (Newton-Krylov, residual 1e-9), then each
-solver's wall time to a tip deflection within 1e-4 (relative) of it:
+For each spacing: the converged reference (Newton-Krylov, block Jacobi, residual 1e-9),
+then each solver's wall time to a tip deflection within 1e-4 (relative) of it:
 
-* ``nk-*``: Newton-Krylov runs stopped at residual ``tol_res`` (their tip checked);
+* ``nk:<preconditioner>:<tol_res>``: Newton-Krylov (one Newton step = one linear solve
+  in the linear range) stopped at residual ``tol_res`` (true residual checked), set-up
+  included; its tip error is reported;
 * ``kd``, ``adr``: the run to tol_res 1e-6; the time to 1e-4 is the wall time at the last
   step whose read-out was outside the band (cost per step x steps, the loop is uniform);
-* ``dr`` (the paper's viscous DR, baseline): a short run of ``Stepper`` at the best nu_MPS
-  of a scan; the decay rate of the tip error's envelope is fitted and the steps to 1e-4
-  extrapolated, times the measured cost per step.
+* ``dr:<nu>`` (the paper's viscous DR, baseline, step load): the cost per step is
+  measured on a short run; the steps into the band are *measured* (a full run) where
+  they are affordable, else *extrapolated*: the tip error is the decaying first bending
+  mode, whose amplitude falls as ``exp(-g1 t)`` with ``g1 = -(phi . C phi)/(2 rho phi . phi)``
+  (C: the MPS viscosity operator of eq. 12 on the free DOFs, phi: the static deflection,
+  a close stand-in for the first mode), so ``steps = ln(1e4) / (g1 dt)`` (the slow root
+  ``g1 - sqrt(g1^2 - w1^2)`` when overdamped, w1^2 = phi.f_ext / (rho phi.phi)); the same
+  prediction is reported next to every measured run to show how well it holds.
 
 Every (spacing, solver) runs in its own spawned process so its peak memory is its own.
 
-    python -m benchmarks.static_solvers [--sizes 2.5e-3,2e-3,1.25e-3,1e-3] [--quick]
+    python -m benchmarks.static_solvers [--sizes 4e-3,2e-3,1e-3] [--nus 0.5,1,2]
 """
 import argparse
 import math
@@ -43,7 +50,8 @@ def steps_into_band(history, ref, tol=1e-4):
 
 
 def run_one(args):
-    l0, name, ref = args
+    l0, name, ref = args[:3]
+    import os
     from hmps.static import solve_static
     if not name.startswith("dr"):  # compile (or load from cache) on a tiny model first
         try:
@@ -54,20 +62,23 @@ def run_one(args):
             pass
     model, tip = cantilever(l0)
     t0 = time.perf_counter()
-    out = {"l0": l0, "n": model.n, "solver": name}
+    out = {"l0": l0, "n": model.n, "solver": name, "threads": os.environ.get("NUMBA_NUM_THREADS")}
     try:
         if name.startswith("nk"):
             _, pc, tol = name.split(":")
-            r = solve_static(model, tip, "nk", preconditioner=pc, tol_res=float(tol), max_krylov=20000)
+            r = solve_static(model, tip, "nk", preconditioner=pc, tol_res=float(tol), max_krylov=40000)
             out.update(r.stats, tip=r.readout, time_to_tol=r.wall_time,
-                       krylov=r.info["krylov_iterations"], setup_time=r.info["setup_time"])
+                       krylov=r.info["krylov_iterations"], setup_time=r.info["setup_time"],
+                       preconditioner=r.info["preconditioner"])
+            if ref is None:  # the reference run: keep its field for the DR runs' mode shape
+                np.save(_ref_path(l0), r.u)
         elif name in ("kd", "adr"):
             r = solve_static(model, tip, name, tol_u=1e-7, tol_res=1e-6, max_steps=400_000)
             k = steps_into_band(r.history, ref)
             out.update(r.stats, tip=r.readout, steps_to_tol=k,
                        time_to_tol=r.info["setup_time"] + (r.wall_time - r.info["setup_time"]) * k / r.steps)
         elif name.startswith("dr"):
-            out.update(dr_extrapolated(model, tip, ref, float(name.split(":")[1])))
+            out.update(dr_baseline(model, tip, ref, float(name.split(":")[1]), args[3] if len(args) > 3 else 0))
     except Exception as e:  # report the failure, keep the benchmark going
         out["error"] = f"{type(e).__name__}: {e}"
     out["wall_total"] = time.perf_counter() - t0
@@ -77,61 +88,151 @@ def run_one(args):
     return out
 
 
-def dr_extrapolated(model, tip, ref, nu_mps, nsteps=None):
-    """Viscous DR (step load): cost per step and the envelope decay of the tip error."""
+def _ref_path(l0):
+    import tempfile
+    return f"{tempfile.gettempdir()}/static_solvers_ref_{l0:g}.npy"
+
+
+def first_mode_decay_rate(model, nu_mps, phi):
+    """Viscous decay rate g1 [1/s] of the mode shape ``phi`` (amplitude ~ exp(-g1 t))."""
+    from hmps import kernels
+    n = model.n
+    phys = model.physics(nu_mps)._replace(stab=0.0)
+    zero = np.zeros((n, 3, 3))
+    out = np.empty((n, 3))
+    free = model.loads(0.0)._replace(fext=np.zeros((n, 3)))
+    phi = phi * model.mask
+    kernels.force_pass(model.geometry, phys, free, 0.0, np.zeros((n, 3)), phi, zero, zero, out)
+    return float(-(phi * out).sum() / (2 * model.material.rho * (phi * phi).sum()))
+
+
+def dr_baseline(model, tip, ref, nu_mps, measure_budget_s=0.0, cost_steps=None):
+    """Viscous DR (step load): measured cost per step, the predicted steps into the 1e-4
+    band, and, if ``predicted steps x cost <= measure_budget_s``, the measured ones."""
     from hmps.integrator import Stepper
+    from hmps.newton_krylov import newton_krylov
     from hmps.static import choose_time_step
-    from hmps.stability import DEFAULT_COURANT
+    from hmps.stability import DEFAULT_COURANT, cfl_time_step
     dt = choose_time_step(model, nu_mps, None, DEFAULT_COURANT)
+    import os
+    path = _ref_path(model.l0)
+    phi = np.load(path) if os.path.exists(path) else \
+        newton_krylov(model, tip, tol_res=1e-4, preconditioner="blockjacobi")["u"]
+    g1 = first_mode_decay_rate(model, nu_mps, phi)
+    # first-mode frequency: Rayleigh quotient with K phi = f_ext (phi is the static answer)
+    w1 = math.sqrt(float((phi * model.fext * model.mask).sum()) / (model.material.rho * float((phi * phi).sum())))
+    rate = g1 if g1 <= w1 else g1 - math.sqrt(g1 * g1 - w1 * w1)  # overdamped: the slow root
+    predicted = math.log(1e4) / (rate * dt)
     s = Stepper(model, dt, nu_mps=nu_mps, monitor=tip)
     s.advance(10)
-    nsteps = nsteps or int(min(60_000, 4e8 / model.n))
+    nsteps = cost_steps or int(min(20_000, max(500, 2e7 / model.n)))
     t0 = time.perf_counter()
-    h = s.advance(nsteps)
+    s.advance(nsteps)
     per_step = (time.perf_counter() - t0) / nsteps
-    err = np.abs(h - ref) / abs(ref)
-    # envelope: maxima over blocks of 1/20 of the run; fit log-linear on the second half
-    blocks = np.array_split(err, 20)
-    env = np.array([b.max() for b in blocks])
-    idx = np.cumsum([0] + [len(b) for b in blocks[:-1]]) + np.array([len(b) // 2 for b in blocks])
-    sel = slice(10, 20)
-    slope, icpt = np.polyfit(idx[sel], np.log(env[sel]), 1)
-    rate = -slope
-    steps = (icpt - math.log(1e-4)) / rate if rate > 0 else math.inf
-    return {"nu_mps": nu_mps, "dt": dt, "steps_measured": nsteps, "seconds_per_step": per_step,
-            "final_error_measured": float(env[-1]), "decay_rate_per_step": rate,
-            "steps_to_tol_extrapolated": steps, "time_to_tol": steps * per_step, "extrapolated": True}
+    out = {"nu_mps": nu_mps, "dt": dt, "dt_over_cfl": dt / cfl_time_step(model, DEFAULT_COURANT),
+           "seconds_per_step": per_step, "cost_steps_measured": nsteps, "decay_rate_g1": g1, "omega1": w1, "decay_rate": rate,
+           "steps_to_tol_predicted": predicted, "time_to_tol_predicted": predicted * per_step}
+    if predicted * per_step <= measure_budget_s:
+        s = Stepper(model, dt, nu_mps=nu_mps, monitor=tip)
+        chunk = int(predicted * 0.25) + 1
+        hist = []
+        t0 = time.perf_counter()
+        while True:  # run until the read-out stayed in the band for 30 % of the steps run
+            hist.append(s.advance(chunk))
+            h = np.concatenate(hist)
+            k = steps_into_band(h, ref)
+            if k < 0.7 * len(h) or len(h) > 8 * predicted:
+                break
+        wall = time.perf_counter() - t0
+        out.update(steps_to_tol=k, steps_run=len(h), time_to_tol=wall * k / len(h),
+                   extrapolated=False, seconds_per_step=wall / len(h))
+        if k >= 0.7 * len(h):
+            out["error"] = "did not settle in 8x the predicted steps"
+    else:
+        out.update(steps_to_tol=predicted, time_to_tol=predicted * per_step, extrapolated=True)
+    return out
 
 
-def main(sizes, nus, quick=False):
+def main(sizes, nus, measure_dr_s=120.0, kd_max_n=10_000):
     ctx = mp.get_context("spawn")
     results = {"provenance": provenance(), "case": {"L": L, "b": B, "P": P, "re_factor": 2.1},
-               "runs": []}
+               "numba_threads": __import__("os").environ.get("NUMBA_NUM_THREADS"), "runs": []}
+    from hmps.stability import DEFAULT_COURANT
     for l0 in sizes:
         with ctx.Pool(1) as pool:
-            refrun = pool.map(run_one, [(l0, "nk:jacobi:1e-9", None)])[0]
+            refrun = pool.map(run_one, [(l0, "nk:blockjacobi:1e-9", None)])[0]
         ref = refrun.get("tip")
         results["runs"].append(refrun)
         print(refrun, flush=True)
-        names = ["nk:jacobi:1e-6", "nk:fem:1e-6", "kd", "adr"] + [f"dr:{nu * l0 / 1e-3:g}" for nu in nus]
-        if l0 >= 2e-3:
-            names.insert(2, "nk:tangent:1e-6")
+        names = ["nk:blockjacobi:1e-4", "nk:blockjacobi:1e-6", "nk:twolevel:1e-4", "nk:jacobi:1e-4"]
+        if l0 >= 4e-3:  # the AMG preconditioners cost ~50 ms a cycle at 24k DOFs: 4 mm only
+            names += ["nk:fem:1e-4", "nk:tangent:1e-4"]
+        if (0.16 / l0) * (0.02 / l0) ** 2 <= kd_max_n:
+            names += ["kd", "adr"]
+        # nu scan around the viscous cap ~ 2800 m/s x l0 (above it, dt is lowered)
+        names += [f"dr:{f * 2800 * l0:.4g}" for f in nus]
         for name in names:
             with ctx.Pool(1) as pool:
-                r = pool.map(run_one, [(l0, name, ref)])[0]
+                r = pool.map(run_one, [(l0, name, ref, measure_dr_s)])[0]
             r["tip_error"] = abs(r["tip"] / ref - 1) if "tip" in r else None
             results["runs"].append(r)
             print({k: r.get(k) for k in ("l0", "n", "solver", "time_to_tol", "steps", "iterations",
                                          "force_evaluations", "residual", "tip_error", "peak_rss_mib",
-                                         "nu_mps", "steps_to_tol_extrapolated", "error")}, flush=True)
+                                         "nu_mps", "steps_to_tol", "steps_to_tol_predicted",
+                                         "extrapolated", "error")}, flush=True)
             write_json(OUT, results)
+    summarize(results)
     write_json(OUT, results)
+    for l0 in sizes:
+        import os
+        if os.path.exists(_ref_path(l0)):
+            os.remove(_ref_path(l0))
+
+
+def summarize(results):
+    """Best DR per size, speed-ups of every solver over it, printed as a table."""
+    runs = results["runs"]
+    sizes = sorted({r["l0"] for r in runs}, reverse=True)
+    summary = {}
+    print(f"{'l0':>6} {'n':>6} {'solver':<22} {'time_s':>9} {'krylov/steps':>12} {'f_evals':>8} {'residual':>9} "
+          f"{'tip_err':>8} {'MiB':>6} {'speedup':>8}")
+    for l0 in sizes:
+        rs = [r for r in runs if r["l0"] == l0]
+        drs = [r for r in rs if r["solver"].startswith("dr") and "time_to_tol" in r and "error" not in r]
+        for r in drs:  # measured / predicted on the same nu factor at another size
+            if r.get("extrapolated"):
+                f = r["nu_mps"] / (2800 * l0)
+                cal = [q["steps_to_tol"] / q["steps_to_tol_predicted"] for q in runs
+                       if q["solver"].startswith("dr") and q.get("extrapolated") is False and "error" not in q
+                       and abs(q["nu_mps"] / (2800 * q["l0"]) - f) < 1e-6]
+                if cal:
+                    r["calibration_measured_over_predicted"] = cal
+                    r["time_to_tol_calibrated"] = r["time_to_tol"] * max(cal)
+        best = min(drs, key=lambda r: r["time_to_tol"]) if drs else None
+        summary[str(l0)] = {"best_dr": best and best["solver"], "best_dr_time": best and best["time_to_tol"],
+                            "best_dr_extrapolated": best and best.get("extrapolated")}
+        for r in rs:
+            t = r.get("time_to_tol")
+            sp_ = best["time_to_tol"] / t if (best and t) else None
+            if sp_ and not r["solver"].startswith("dr"):
+                summary[str(l0)][r["solver"]] = {"time": t, "speedup_vs_best_dr": sp_}
+            it = r.get("iterations") if not r["solver"].startswith("dr") else r.get("steps_to_tol")
+            fe = r.get("force_evaluations") if not r["solver"].startswith("dr") else r.get("steps_to_tol")
+            tag = " (extrap.)" if r.get("extrapolated") else ""
+            fmt = lambda v, f: format(v, f) if isinstance(v, (int, float)) and v is not None else "-"
+            print(f"{l0 * 1e3:>5g}mm {r['n']:>6} {r['solver'] + tag:<22} {fmt(t, '9.3g'):>9} "
+                  f"{fmt(r.get('steps') if r['solver'].startswith('nk') else it, '12.0f'):>12} {fmt(fe, '8.0f'):>8} "
+                  f"{fmt(r.get('residual'), '9.1e'):>9} {fmt(r.get('tip_error'), '8.1e'):>8} "
+                  f"{fmt(r.get('peak_rss_mib'), '6.0f'):>6} {fmt(sp_, '8.3g'):>8}"
+                  + (f"  ERROR {r['error'][:60]}" if "error" in r else ""))
+    results["summary"] = summary
 
 
 if __name__ == "__main__":
     ap = argparse.ArgumentParser()
-    ap.add_argument("--sizes", default="2.5e-3,2e-3,1.25e-3,1e-3")
-    ap.add_argument("--nus", default="1,3,10", help="nu_MPS scan at l0 = 1 mm, scaled with l0")
-    ap.add_argument("--quick", action="store_true")
+    ap.add_argument("--sizes", default="4e-3,2e-3,1e-3")
+    ap.add_argument("--nus", default="0.5,1,2", help="nu_MPS scan in units of 2800 m/s x l0")
+    ap.add_argument("--measure-dr", type=float, default=120.0,
+                    help="run DR to the band where the prediction says it takes at most this [s]")
     a = ap.parse_args()
-    main([float(x) for x in a.sizes.split(",")], [float(x) for x in a.nus.split(",")], a.quick)
+    main([float(x) for x in a.sizes.split(",")], [float(x) for x in a.nus.split(",")], a.measure_dr)

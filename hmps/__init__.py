@@ -9,14 +9,16 @@ Layout (each module does one thing):
 * :mod:`hmps.model`     - the problem set-up: a body with supports and loads
 * :mod:`hmps.integrator`- symplectic Euler (eqs. 10-11), energies, residual, health checks
 * :mod:`hmps.stability` - default time step and the discrete stability limit
-* :mod:`hmps.static`    - dynamic relaxation and dynamic load increment
+* :mod:`hmps.static`    - dynamic relaxation and dynamic load increment; ``solve_static`` for all solvers
+* :mod:`hmps.adaptive_dr`, :mod:`hmps.kinetic_damping`, :mod:`hmps.newton_krylov` - fast static solvers
+* :mod:`hmps.tangent`, :mod:`hmps.lattice_fem` - the HMPS tangent and a lattice-FEM preconditioner
 * :mod:`hmps.readout`, :mod:`hmps.fields` - read-outs, stresses, ``.vtu`` output
 """
 from .errors import DivergenceError, InputError, NotConvergedError
 from .lattice import Region, slab
 from .material import STEEL, Material
 from .model import ParticleModel
-from .static import StaticResult, solve_dynamic
+from .static import STATIC_METHODS, StaticResult, solve_dynamic, solve_static
 
 __all__ = ["DivergenceError", "InputError", "NotConvergedError", "Region", "slab", "STEEL",
-           "Material", "ParticleModel", "StaticResult", "solve_dynamic"]
+           "Material", "ParticleModel", "STATIC_METHODS", "StaticResult", "solve_dynamic", "solve_static"]

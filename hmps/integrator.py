@@ -4,9 +4,11 @@
 once (viscosity and stabilization passes run only when their coefficients are
 non-zero), advances in chunks and checks the state's health between chunks.
 """
+from contextlib import contextmanager
 import math
 import time
 
+import numba
 import numpy as np
 
 from .errors import DivergenceError, InputError
@@ -15,6 +17,23 @@ from .kernels import Loads, Monitor
 from .model import ParticleModel
 
 NO_MONITOR = Monitor(np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros(0))
+
+# Below this many neighbour pairs a step is a few hundred microseconds of work and the
+# kernels run on one thread: the parallel launch costs more than it saves, and on a
+# loaded machine a parallel region waits for a descheduled thread (measured: 13 ms per
+# step instead of ~0.1 ms for 500 particles with the second core busy).
+PARALLEL_MIN_PAIRS = 50_000
+
+
+@contextmanager
+def kernel_threads(model: ParticleModel):
+    """Run the enclosed kernels on one thread for small models, on all threads otherwise."""
+    previous = numba.get_num_threads()
+    numba.set_num_threads(previous if model.pairs >= PARALLEL_MIN_PAIRS else 1)
+    try:
+        yield
+    finally:
+        numba.set_num_threads(previous)
 
 
 def internal_force(model: ParticleModel, u: np.ndarray, ea: float | None = None) -> np.ndarray:
@@ -64,8 +83,9 @@ class Stepper:
         """Advance ``nsteps`` steps; returns the read-out after each of them."""
         history = np.empty(nsteps)
         t0 = time.perf_counter()
-        kernels.advance(self.model.geometry, self.phys, self.loads, self.u, self.v, self.H,
-                        self.Q, self.force, self.t, self.dt, nsteps, self.monitor, history)
+        with kernel_threads(self.model):
+            kernels.advance(self.model.geometry, self.phys, self.loads, self.u, self.v, self.H,
+                            self.Q, self.force, self.t, self.dt, nsteps, self.monitor, history)
         self.wall += time.perf_counter() - t0
         self.steps += nsteps
         self.t = self.steps * self.dt

@@ -14,8 +14,22 @@ MINRES.  Preconditioners (``preconditioner=``):
 * ``"tangent"`` the same AMG of the assembled HMPS tangent at u = 0
   (:func:`hmps.tangent.assemble_tangent`): sees the soft spurious modes, but the
   matrix has ~8x the entries, so its set-up and cycles cost more;
+* ``"blockjacobi"`` the inverse 3x3 diagonal blocks of the HMPS tangent at u = 0 (exact,
+  assembled-free, :func:`hmps.tangent.tangent_diagonal_blocks`): the fastest for the
+  unstabilized method (E_a = 0) at every size measured, because it acts on the true
+  operator and so sees its near-zero-energy (checkerboard) modes, which an FEM-based
+  preconditioner treats as stiff;
+* ``"twolevel"`` block Jacobi plus a Galerkin coarse space of trilinear hats every 4
+  particles (:class:`hmps.two_level.TwoLevel`): ~25 % fewer iterations than block
+  Jacobi, ``3 C^3`` (375) tangent products of set-up;
 * ``"jacobi"``  the diagonal of the assembled-free Gershgorin bound (a weak reference);
-* ``"none"``.
+* ``"none"``;
+* ``"auto"`` (default): ``"blockjacobi"``.  Measured on the 0.16 m cantilever at
+  l0 = 4 mm (tol_res 1e-6, CG iterations / wall s, 1 thread): E_a/E = 0: block Jacobi
+  1094 / 1.5, FEM-AMG 1987 / 6.3; 0.01: 394 / 0.35 vs 378 / 0.64; 0.1: 278 / 0.27 vs
+  164 / 0.33; 1: 246 / 0.26 vs 74 / 0.22.  The stabilization removes the soft modes (the
+  FEM-AMG then pays off in iterations), but a pyamg V-cycle costs several tangent
+  products, so block Jacobi stays as fast or faster in wall time up to E_a ~ E.
 
 Every linear solve is checked on its true residual; one that misses its tolerance
 within ``max_krylov`` iterations raises :class:`NotConvergedError`, as does a Newton
@@ -27,15 +41,18 @@ import math
 import time
 
 import numpy as np
+from numba import njit, prange
 from scipy.sparse.linalg import LinearOperator, minres
 
 from .errors import InputError, NotConvergedError
-from .integrator import displacement_gradients, internal_force
+from .integrator import displacement_gradients
+from .kernels import Loads, _OPTS
+from . import kernels
 from .readout import evaluate
 from . import tangent as tg
 from .lattice_fem import lattice_stiffness, rigid_body_modes
 
-PRECONDITIONERS = ("fem", "tangent", "jacobi", "none")
+PRECONDITIONERS = ("auto", "blockjacobi", "twolevel", "fem", "tangent", "jacobi", "none")
 KRYLOV = ("cg", "minres")
 
 
@@ -45,7 +62,25 @@ def build_preconditioner(model, kind: str = "fem", ea=None, diag_fixed=None, amg
         raise InputError("preconditioner", f"unknown {kind!r}; choose one of {PRECONDITIONERS}")
     t0 = time.perf_counter()
     mask = model.mask.ravel()
+    if kind == "auto":
+        kind = "blockjacobi"
     info = {"preconditioner": kind}
+    if kind in ("blockjacobi", "twolevel"):
+        from .two_level import TwoLevel, apply_blocks, block_jacobi_inverse
+        if diag_fixed is None:
+            d = tg.tangent_diagonal_blocks(model, ea=ea)
+            diag_fixed = float(np.median(np.einsum("ikk->ik", d)[model.mask > 0]))
+        info["diag_fixed"] = diag_fixed
+        fixed = (1.0 - mask) * diag_fixed
+        if kind == "blockjacobi":
+            Dinv = block_jacobi_inverse(model, None, ea, fixed)
+            out = np.empty(mask.size)
+            info["setup_time"] = time.perf_counter() - t0
+            return (lambda r: apply_blocks(Dinv, r, out).copy()), info
+        K0 = tg.TangentOperator(model, np.zeros((model.n, 3)), ea=ea, diag_fixed=diag_fixed)
+        tl = TwoLevel(model, K0, stride=4, ea=ea)
+        info.update(tl.info, setup_time=time.perf_counter() - t0, setup_products=K0.products)
+        return tl, info
     if kind == "none":
         info["setup_time"] = 0.0
         return (lambda r: np.array(r, copy=True)), info
@@ -72,40 +107,75 @@ def build_preconditioner(model, kind: str = "fem", ea=None, diag_fixed=None, amg
     return M.matvec, info
 
 
+@njit(parallel=True, **_OPTS)
+def _dot(a, b):
+    acc = 0.0
+    for i in prange(a.shape[0]):
+        acc += a[i] * b[i]
+    return acc
+
+
+@njit(parallel=True, **_OPTS)
+def _cg_step(x, r, p, Ap, alpha):
+    """x += alpha p, r -= alpha Ap; returns |r|^2."""
+    acc = 0.0
+    for i in prange(x.shape[0]):
+        x[i] += alpha * p[i]
+        r[i] -= alpha * Ap[i]
+        acc += r[i] * r[i]
+    return acc
+
+
+@njit(parallel=True, **_OPTS)
+def _direction(p, z, beta):
+    for i in prange(p.shape[0]):
+        p[i] = z[i] + beta * p[i]
+
+
+@njit(parallel=True, **_OPTS)
+def _sub(b, y, out):
+    for i in prange(b.shape[0]):
+        out[i] = b[i] - y[i]
+
+
 def pcg(A, b, M, rtol, maxiter, what="CG"):
-    """Preconditioned CG from x = 0 to ``|b - A x| <= rtol |b|`` (checked on the true residual)."""
+    """Preconditioned CG from x = 0 to ``|b - A x| <= rtol |b|`` (checked on the true residual).
+
+    Vector updates and inner products are numba kernels: BLAS-backed numpy inner products
+    cost ~8 ms each at 24k DOFs on a loaded 2-core machine (thread oversubscription),
+    more than the tangent product itself."""
+    b = np.ascontiguousarray(b, dtype=float)
     x = np.zeros_like(b)
     r = b.copy()
-    bnorm = np.linalg.norm(b)
+    bnorm = math.sqrt(_dot(b, b))
     if bnorm == 0:
         return x, 0
-    z = M(r)
+    z = np.ascontiguousarray(M(r))
     p = z.copy()
-    rz = r @ z
+    rz = _dot(r, z)
     it = 0
     target = rtol * bnorm
     while it < maxiter:
-        Ap = A(p)
-        pAp = p @ Ap
+        Ap = np.ascontiguousarray(A(p))
+        pAp = _dot(p, Ap)
         if not pAp > 0:
             raise NotConvergedError(f"{what}: the operator is not positive definite (p.Ap = {pAp:.3g}) "
                                     f"after {it} iterations", stats={"iterations": it})
         alpha = rz / pAp
-        x += alpha * p
-        r -= alpha * Ap
+        rr = _cg_step(x, r, p, Ap, alpha)
         it += 1
-        if np.linalg.norm(r) <= target:
-            true = np.linalg.norm(b - A(x))
-            if true <= target:
+        if math.sqrt(rr) <= target:
+            _sub(b, np.ascontiguousarray(A(x)), r)
+            if math.sqrt(_dot(r, r)) <= target:
                 return x, it
-            r = b - A(x)  # drifted recursive residual: restart from the true one
-            z = M(r)
+            # drifted recursive residual: restart from the true one
+            z = np.ascontiguousarray(M(r))
             p = z.copy()
-            rz = r @ z
+            rz = _dot(r, z)
             continue
-        z = M(r)
-        rz_new = r @ z
-        p = z + (rz_new / rz) * p
+        z = np.ascontiguousarray(M(r))
+        rz_new = _dot(r, z)
+        _direction(p, z, rz_new / rz)
         rz = rz_new
     true = np.linalg.norm(b - A(x)) / bnorm
     raise NotConvergedError(f"{what} did not reach relative residual {rtol:.2e} in {maxiter} "
@@ -138,11 +208,38 @@ def pminres(A, b, M, rtol, maxiter):
     return x, counter[0]
 
 
+def _residual_and_energy(model, phys, lam, fext, u, H, Q, out, zero):
+    """Residual ``r = mask (f_int(u) + lam f_ext)`` (flat) and the total potential energy
+    per unit volume ``pi = sum_i psi_i + stabilization - lam f_ext . u``, whose gradient
+    on the free DOFs is ``-r``: the merit function of the line search."""
+    U = u.reshape(-1, 3)
+    kernels.stress_pass(model.geometry, phys, U, H, Q)
+    kernels.force_pass(model.geometry, phys, Loads(model.fext, model.mask, 0.0), lam, U, zero, H, Q, out)
+    energy = kernels.strain_energy_density_sum(H, phys.mu, phys.lam)
+    if phys.stab != 0.0:
+        energy += kernels.stabilization_energy_density_sum(model.geometry, U, H, phys.stab)
+    return out.ravel().copy(), energy - lam * float(fext @ u)
+
+
 def newton_krylov(model, monitor, load_steps: int = 1, tol_res: float = 1e-8,
-                  krylov: str = "cg", preconditioner: str = "fem", ea=None,
-                  max_newton: int = 30, max_krylov: int = 3000, eta_max: float = 0.9,
+                  krylov: str = "cg", preconditioner: str = "auto", ea=None,
+                  max_newton: int = 30, max_krylov: int = 20000, eta_max: float = 0.1,
                   amg_options=None, progress: bool = False):
-    """Equilibrium by load-stepped inexact Newton; returns a dict for :class:`StaticResult`."""
+    """Equilibrium by load-stepped inexact Newton; returns a dict for :class:`StaticResult`.
+
+    Step acceptance: the full Newton step is taken when it lowers the total potential
+    energy (Armijo, c1 = 1e-4) or the residual norm; otherwise it is cut back by
+    safeguarded quadratic interpolation of the energy along the step.  The residual
+    norm alone is no merit function here: the first (linear) step of a bending load
+    step raises it ~60x (membrane forces of the rotated beam) although it is an
+    excellent step (the next two give 5e-2, 1e-6).
+    Forcing terms: the first solve of a load step goes to ``0.2 tol_res`` (all the linear
+    range needs), later ones to ``eta_k = max(0.2 tol / res_k, min(eta_max, res_k,
+    0.9 (res_k / res_(k-1))^2))`` (residuals relative to the load), which keeps the
+    quadratic rate of exact Newton near the solution.
+    Load steps after the first start from the linear extrapolation of the two last
+    converged states (kept only if it lowers the residual).
+    """
     if krylov not in KRYLOV:
         raise InputError("krylov", f"unknown {krylov!r}; choose one of {KRYLOV}")
     if not (isinstance(load_steps, int) and load_steps >= 1):
@@ -153,31 +250,50 @@ def newton_krylov(model, monitor, load_steps: int = 1, tol_res: float = 1e-8,
         raise InputError("loads", "the model carries no load on its free DOFs")
     t_start = time.perf_counter()
     ea = model.ea if ea is None else ea
-    mask = model.mask.ravel()
+    phys = model.physics(0.0)._replace(stab=ea * model.material.E / (model.lambda_L * model.n0))
     fext = (model.fext * model.mask).ravel()
     fref = np.linalg.norm(fext)
     M, pinfo = build_preconditioner(model, preconditioner, ea=ea, amg_options=amg_options)
     diag_fixed = pinfo.get("diag_fixed", 1.0)
+    setup_products = pinfo.get("setup_products", 0)
     n = model.n
+    H = np.empty((n, 3, 3))
+    Q = np.empty((n, 3, 3))
+    out = np.empty((n, 3))
+    zero = np.zeros((n, 3))
+
+    def evaluate_at(x, lam):
+        r, e = _residual_and_energy(model, phys, lam, fext, x, H, Q, out, zero)
+        return r, e, np.linalg.norm(r) / fref
+
     u = np.zeros(3 * n)
+    u_last = None  # previous converged state (for the load-path predictor)
     force_evals = products = newton_its = 0
-    krylov_its = []
+    krylov_its, residuals, steps_taken = [], [], []
     history = []
     res = math.inf
     solve = (lambda A, b, rt: pcg(A, b, M, rt, max_krylov)) if krylov == "cg" else \
         (lambda A, b, rt: pminres(A, b, M, rt, max_krylov))
-    du_prev = None
     for step in range(1, load_steps + 1):
         lam = step / load_steps
-        if du_prev is not None:
-            u = u + du_prev  # linear extrapolation of the load path (predictor)
-        u_start = u.copy()
-        for it in range(max_newton + 1):
-            r = mask * (internal_force(model, u.reshape(n, 3), ea).ravel() + lam * fext)
+        last = step == load_steps
+        tol = tol_res if last else max(tol_res, 1e-6)
+        r, energy, res = evaluate_at(u, lam)
+        force_evals += 1
+        if u_last is not None:  # linear extrapolation of the load path
+            trial = 2 * u - u_last
+            rt, et, rest = evaluate_at(trial, lam)
             force_evals += 1
-            res = np.linalg.norm(r) / fref
-            last = step == load_steps
-            tol = tol_res if last else max(tol_res, 1e-6)
+            if rest < res:
+                r, energy, res = rt, et, rest
+                u_conv, u = u, trial
+            else:
+                u_conv = u
+        else:
+            u_conv = u
+        step_res = [res]
+        res_prev = None
+        for it in range(max_newton + 1):
             if progress:
                 print(f"  load {lam:.3f} newton {it}: residual {res:.3e}")
             if res <= tol:
@@ -186,31 +302,36 @@ def newton_krylov(model, monitor, load_steps: int = 1, tol_res: float = 1e-8,
                 raise NotConvergedError(
                     f"Newton did not converge at load factor {lam:g} in {max_newton} iterations "
                     f"(residual {res:.2e} > {tol:g})",
-                    stats={"newton_iterations": newton_its, "residual": res, "krylov": krylov_its})
+                    stats={"newton_iterations": newton_its, "residual": res, "krylov": krylov_its,
+                           "residuals": residuals + [step_res]})
             A = tg.TangentOperator(model, u.reshape(n, 3), ea=ea, diag_fixed=diag_fixed)
-            # forcing term: the first solve of a load step lands just below the tolerance
-            # (all that the linear range needs); later ones follow Eisenstat-Walker (choice 2)
             full = 0.2 * tol / res
-            if it == 0:
+            if res_prev is None:
                 rtol = min(full, 0.5)
             else:
-                rtol = min(0.5, max(full, eta_max * (res / res_prev) ** 2))
+                rtol = min(0.5, max(full, min(eta_max, res, 0.9 * (res / res_prev) ** 2)))
             res_prev = res
             du, k = solve(A, r, rtol)
             products += A.products
             krylov_its.append(k)
-            # backtracking on the residual norm (rarely active below ~20 degree rotations)
+            slope = -float(r @ du)  # d pi / d alpha at alpha = 0 (< 0 for an SPD tangent)
             alpha = 1.0
             while True:
                 trial = u + alpha * du
-                rt = mask * (internal_force(model, trial.reshape(n, 3), ea).ravel() + lam * fext)
+                rt, et, rest = evaluate_at(trial, lam)
                 force_evals += 1
-                if np.linalg.norm(rt) / fref < res or alpha < 1 / 16:
+                if et <= energy + 1e-4 * alpha * slope or rest < res or alpha < 1e-3:
                     break
-                alpha *= 0.5
-            u = trial
+                # minimizer of the quadratic through pi(0), pi'(0), pi(alpha), kept in [0.1, 0.5] alpha
+                denom = 2.0 * (et - energy - slope * alpha)
+                a_new = -slope * alpha * alpha / denom if denom > 0 else 0.5 * alpha
+                alpha = min(0.5 * alpha, max(0.1 * alpha, a_new))
+            steps_taken.append(alpha)
+            u, r, energy, res = trial, rt, et, rest
+            step_res.append(res)
             newton_its += 1
-        du_prev = u - u_start if step < load_steps else None
+        residuals.append(step_res)
+        u_last = u_conv
         history.append(evaluate(monitor, u.reshape(n, 3)))
     U = u.reshape(n, 3)
     J = np.linalg.det(displacement_gradients(model, U) + np.eye(3))
@@ -218,8 +339,9 @@ def newton_krylov(model, monitor, load_steps: int = 1, tol_res: float = 1e-8,
         raise NotConvergedError(f"equilibrium found has an inverted particle (det F = {J.min():.3g})",
                                 stats={"residual": res})
     return dict(u=U, readout=evaluate(monitor, U), iterations=newton_its,
-                force_evaluations=force_evals + products, residual=res,
+                force_evaluations=force_evals + products + setup_products, residual=res,
                 wall_time=time.perf_counter() - t_start, history=np.array(history),
                 info=dict(pinfo, krylov=krylov, krylov_iterations=krylov_its,
                           krylov_total=int(sum(krylov_its)), tangent_products=products,
-                          residual_evaluations=force_evals, load_steps=load_steps, ea=ea))
+                          residual_evaluations=force_evals, load_steps=load_steps, ea=ea,
+                          newton_residuals=residuals, step_lengths=steps_taken))

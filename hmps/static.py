@@ -155,7 +155,7 @@ def solve_static(model: ParticleModel, monitor: Monitor, method: str = "nk", **o
     * ``"adr"``: adaptive dynamic relaxation (:func:`hmps.adaptive_dr.adaptive_dr`, same options);
     * ``"nk"``: Newton-Krylov (:func:`hmps.newton_krylov.newton_krylov`; options
       ``load_steps``, ``tol_res``, ``krylov`` ("cg" | "minres"), ``preconditioner``
-      ("fem" | "tangent" | "jacobi" | "none"), ``ea``, ``max_newton``, ``max_krylov``).
+      ("auto" | "blockjacobi" | "twolevel" | "fem" | "tangent" | "jacobi" | "none"), ``ea``, ``max_newton``, ``max_krylov``).
 
     ``steps`` counts time steps (pseudo-steps for kd/adr, Krylov iterations for nk),
     ``force_evaluations`` internal-force evaluations (a tangent product counted as one).

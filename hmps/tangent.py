@@ -316,3 +316,26 @@ def apply_supports(K: sp.spmatrix, mask: np.ndarray, diag_fixed: float) -> sp.cs
     d = mask.ravel().astype(float)
     D = sp.diags(d)
     return (D @ K @ D + sp.diags(diag_fixed * (1.0 - d))).tocsr()
+
+
+@njit(parallel=True, **_OPTS)
+def _row_diag_blocks(geo, ijk, g, gself, H, mu, lam, stab, chunk, out):
+    n = H.shape[0]
+    nchunks = (n + chunk - 1) // chunk
+    centre = (4 * _W + 4) * _W + 4
+    for ch in prange(nchunks):
+        scratch = np.empty((_W * _W * _W, 9))
+        touched = np.empty(_W * _W * _W, dtype=np.bool_)
+        for m in range(ch * chunk, min(n, (ch + 1) * chunk)):
+            _row_blocks(m, geo, ijk, g, gself, H, mu, lam, stab, scratch, touched)
+            for c in range(3):
+                for d in range(3):
+                    out[m, c, d] = scratch[centre, 3 * c + d]
+
+
+def tangent_diagonal_blocks(model, u=None, ea=None, chunk=64) -> np.ndarray:
+    """The 3x3 diagonal blocks ``K_mm`` (n, 3, 3) of the tangent, without storing it."""
+    args = _prepare(model, u, ea)
+    out = np.empty((model.n, 3, 3))
+    _row_diag_blocks(*args, chunk, out)
+    return out

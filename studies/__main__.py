@@ -9,7 +9,7 @@ import time
 from .executor import run_cases
 from .report import write_index
 
-STUDIES = ["table1_axial", "table2_shear"]
+STUDIES = ["table1_axial", "table2_shear", "table3_spacing", "fig3_viscosity", "radius_sweep", "mises_fields", "error_vs_time"]
 
 
 def parser(description: str) -> argparse.ArgumentParser:

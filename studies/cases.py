@@ -20,7 +20,7 @@ import tempfile
 import time
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent
-CACHE = ROOT / "reports" / "cache"
+CACHE = pathlib.Path(os.environ.get("HMPS_VV_CACHE", ROOT / "reports" / "cache"))
 _VERSIONED = ["hmps", "fem_reference", "studies/scene.py", "studies/scenes.py", "studies/run_hmps.py",
               "studies/run_fem.py", "studies/tasks.py"]
 
@@ -38,9 +38,13 @@ def code_version() -> str:
 
 
 def _slug(value) -> str:
+    """Short file-name form of a parameter value (long values by their hash)."""
     if isinstance(value, float):
         value = f"{value:.6g}"
-    return re.sub(r"[^A-Za-z0-9.+-]", "", str(value))
+    text = re.sub(r"[^A-Za-z0-9.+-]", "", str(value))
+    if len(text) > 40:
+        text = hashlib.sha256(json.dumps(value, sort_keys=True).encode()).hexdigest()[:10]
+    return text
 
 
 @dataclass(frozen=True)
@@ -56,15 +60,14 @@ class Case:
         parts = [self.task.__name__] + [f"{k}={_slug(v)}" for k, v in sorted(self.params.items())]
         return "_".join(parts)
 
-    @property
-    def path(self) -> pathlib.Path:
-        return CACHE / self.study / f"{self.name}.json"
+    def path(self, cache: pathlib.Path) -> pathlib.Path:
+        return cache / self.study / f"{self.name}.json"
 
 
-def load_cached(case: Case, version: str):
+def load_cached(case: Case, version: str, cache: pathlib.Path):
     """The cached record of ``case`` if its parameters and code version match, else None."""
     try:
-        record = json.loads(case.path.read_text())
+        record = json.loads(case.path(cache).read_text())
     except (OSError, ValueError):
         return None
     if record.get("code_version") == version and record.get("params") == json.loads(json.dumps(case.params)):
@@ -72,18 +75,20 @@ def load_cached(case: Case, version: str):
     return None
 
 
-def execute(case: Case, version: str) -> dict:
-    """Run one case (or take it from the cache) and return its record."""
-    cached = load_cached(case, version)
+def execute(case: Case, version: str, cache: pathlib.Path | None = None) -> dict:
+    """Run one case (or take it from ``cache``, by default :data:`CACHE`) and return its record."""
+    cache = CACHE if cache is None else pathlib.Path(cache)
+    cached = load_cached(case, version, cache)
     if cached is not None:
         return cached
     t0 = time.perf_counter()
     result = case.task(**case.params)
     record = {"study": case.study, "task": case.task.__name__, "params": case.params,
               "code_version": version, "wall_time": time.perf_counter() - t0, "result": result}
-    case.path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(suffix=".json", dir=case.path.parent)
+    path = case.path(cache)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(suffix=".json", dir=path.parent)
     with os.fdopen(fd, "w") as fh:
         json.dump(record, fh, indent=1)
-    os.replace(tmp, case.path)
+    os.replace(tmp, path)
     return record

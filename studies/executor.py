@@ -11,6 +11,7 @@ from concurrent.futures import ProcessPoolExecutor, as_completed
 
 from tqdm.auto import tqdm
 
+from . import cases as _cases
 from .cases import code_version, execute
 
 
@@ -19,13 +20,14 @@ def run_cases(cases, workers: int = 1, scheduler: str | None = None, progress: b
     """Records of all ``cases``, in order."""
     cases = list(cases)
     version = code_version()
+    cache = _cases.CACHE  # passed to workers: remote Dask workers need it on a shared file system
     bar = tqdm(total=len(cases), desc=desc, disable=not progress, unit="case")
     records = [None] * len(cases)
     if scheduler is not None:
         from dask.distributed import Client, LocalCluster, as_completed as dask_completed
         cluster = LocalCluster(n_workers=2, threads_per_worker=1, processes=True) if scheduler == "local" else None
         with Client(cluster if cluster is not None else scheduler) as client:
-            futures = {client.submit(execute, c, version, pure=False): k for k, c in enumerate(cases)}
+            futures = {client.submit(execute, c, version, cache, pure=False): k for k, c in enumerate(cases)}
             for fut in dask_completed(futures):
                 records[futures[fut]] = fut.result()
                 bar.update()
@@ -33,14 +35,14 @@ def run_cases(cases, workers: int = 1, scheduler: str | None = None, progress: b
             cluster.close()
     elif workers > 1:
         with ProcessPoolExecutor(max_workers=workers) as pool:
-            futures = {pool.submit(execute, c, version): k for k, c in enumerate(cases)}
+            futures = {pool.submit(execute, c, version, cache): k for k, c in enumerate(cases)}
             for fut in as_completed(futures):
                 records[futures[fut]] = fut.result()
                 bar.update()
     else:
         for k, c in enumerate(cases):
             bar.set_postfix_str(c.name[:60])
-            records[k] = execute(c, version)
+            records[k] = execute(c, version, cache)
             bar.update()
     bar.close()
     return records

@@ -4,7 +4,7 @@ import numpy as np
 from hmps.fields import stresses
 from hmps.model import ParticleModel
 from hmps.readout import difference, evaluate, region_average
-from hmps.static import solve_dynamic
+from hmps.static import solve_static
 
 from .scene import Scene
 
@@ -43,8 +43,9 @@ def read(model: ParticleModel, scene: Scene, u: np.ndarray) -> dict:
 
 def solve(scene: Scene, method: str = "dr", re_factor: float = 2.1, weight: str = "eq4",
           ea: float = 0.0, **solver_options):
-    """Static solution of ``scene`` by ``method``; returns (read-outs, StaticResult, model)."""
+    """Static solution of ``scene`` by ``method`` (any of :data:`hmps.static.STATIC_METHODS`);
+    returns (read-outs, StaticResult, model)."""
     model = build_model(scene, re_factor, weight, ea)
     monitor = displacement_monitor(model, scene.readouts[scene.monitor])
-    result = solve_dynamic(model, monitor, method=method, **solver_options)
+    result = solve_static(model, monitor, method=method, **solver_options)
     return read(model, scene, result.u), result, model

@@ -4,6 +4,12 @@ Every solver must reach the same discrete HMPS equilibrium as the paper's viscou
 dynamic relaxation, on a small clamped cantilever 0.06 x 0.01 x 0.01 m at l0 = 2.5 mm
 (384 particles, 4 clamped layers), in the linear range (P = 10 N) and in the nonlinear
 range (P = 25 kN: tip rotation ~14 degrees, tip/P 1.5 % below the linear value).
+
+Newton-Krylov used to stall in the nonlinear range: its backtracking demanded a lower
+residual norm, but the first (linear) step of a bending load step raises the residual
+~60x (membrane forces of the rotated beam) although it is an excellent step.  Steps are
+now accepted on the total potential energy (or the residual); see
+``test_newton_converges_quadratically_in_the_nonlinear_range``.
 """
 import numpy as np
 import pytest
@@ -12,7 +18,7 @@ from hmps import NotConvergedError, ParticleModel, slab
 from hmps.integrator import internal_force
 from hmps.readout import region_average
 from hmps.static import solve_static
-from hmps.tangent import TangentOperator, assemble_tangent, tangent_abs_row_sums
+from hmps.tangent import TangentOperator, assemble_tangent, tangent_abs_row_sums, tangent_diagonal_blocks
 
 L, B, L0 = 0.06, 0.01, 2.5e-3
 
@@ -42,6 +48,12 @@ def test_assembled_tangent_is_the_symmetric_derivative_of_the_force(ea):
     assert abs(K - K.T).max() < 1e-12 * abs(K).max()
     rows = tangent_abs_row_sums(model, u, ea=ea).ravel()
     assert np.allclose(rows, abs(K).sum(axis=1).A1, rtol=1e-12)
+    blocks = tangent_diagonal_blocks(model, u, ea=ea)
+    idx = np.arange(model.n)
+    for c in range(3):
+        for d in range(3):
+            assert np.allclose(blocks[:, c, d], K[3 * idx + c, 3 * idx + d].A1, rtol=1e-12,
+                               atol=1e-14 * abs(K).max())
 
 
 @pytest.fixture(scope="module")
@@ -59,6 +71,8 @@ LINEAR = [
     ("adr", dict(tol_u=1e-7, tol_res=1e-6)),
     ("nk", dict(tol_res=1e-8, preconditioner="fem")),
     ("nk", dict(tol_res=1e-8, preconditioner="jacobi", krylov="minres")),
+    ("nk", dict(tol_res=1e-8)),  # auto: block Jacobi
+    ("nk", dict(tol_res=1e-8, preconditioner="twolevel")),
 ]
 
 
@@ -74,8 +88,7 @@ def test_every_solver_gives_the_same_tip_deflection_linear(linear_reference, met
 @pytest.fixture(scope="module")
 def nonlinear_reference():
     model, tip = cantilever(25e3)
-    # Newton-Krylov does not converge here yet (see the xfail below): the reference is
-    # adaptive DR driven to a residual of 1e-9
+    # independent of Newton: adaptive DR driven to a residual of 1e-9
     return solve_static(model, tip, "adr", tol_u=1e-10, tol_res=1e-9).readout
 
 
@@ -83,13 +96,12 @@ NONLINEAR = [
     ("dli", dict(nu_mps=7.0, tol_u=1e-7, tol_res=1e-5)),
     ("kd", dict(tol_u=1e-7, tol_res=1e-6)),
     ("adr", dict(tol_u=1e-7, tol_res=1e-6)),
-    pytest.param("nk", dict(tol_res=1e-8, load_steps=4, preconditioner="tangent"),
-                 marks=pytest.mark.xfail(raises=NotConvergedError, strict=True,
-                                         reason="Newton stalls at 14 degrees (open, issue 5 report)")),
+    ("nk", dict(tol_res=1e-8, load_steps=4, preconditioner="tangent")),
+    ("nk", dict(tol_res=1e-8, load_steps=1, preconditioner="fem")),
 ]
 
 
-@pytest.mark.parametrize("method,options", NONLINEAR, ids=["dli", "kd", "adr", "nk"])
+@pytest.mark.parametrize("method,options", NONLINEAR, ids=["dli", "kd", "adr", "nk-4steps", "nk-1step"])
 def test_every_solver_gives_the_same_tip_deflection_nonlinear(linear_reference, nonlinear_reference,
                                                               method, options):
     # the load is really in the nonlinear range: tip/P differs from the linear value
@@ -99,11 +111,34 @@ def test_every_solver_gives_the_same_tip_deflection_nonlinear(linear_reference, 
     assert abs(r.readout / nonlinear_reference - 1) < 1e-4
 
 
+def test_newton_converges_quadratically_in_the_nonlinear_range(nonlinear_reference):
+    model, tip = cantilever(25e3)
+    r = solve_static(model, tip, "nk", tol_res=1e-10, load_steps=4, preconditioner="tangent")
+    assert abs(r.readout / nonlinear_reference - 1) < 1e-4
+    assert r.residual <= 1e-10
+    steps = r.info["newton_residuals"]  # per load step, relative to the full load
+    for k, res in enumerate(steps):
+        # the linear first step raises the residual (membrane forces), the rest converge
+        assert res[1] > res[0] and len(res) <= 8
+        tol = 1e-10 if k == len(steps) - 1 else 1e-6  # intermediate load steps stop at 1e-6
+        # quadratic: res_(k+1) <= C res_k^2 with C = 1 (load-relative), wherever the
+        # forcing term (floor 0.2 tol / res) does not cap the linear solve
+        pairs = [(a, b) for a, b in zip(res[1:], res[2:]) if a < 0.2 and b > 10 * tol]
+        assert all(b <= a * a for a, b in pairs), res
+        if k == len(steps) - 1:
+            assert len(pairs) >= 2, res
+    assert min(r.info["step_lengths"]) == 1.0  # full Newton steps once accepted on energy
+
+
 def test_stabilization_speeds_up_krylov_and_changes_the_answer_slightly():
     plain = solve_static(*cantilever(10.0, ea=0.0), "nk", tol_res=1e-8, preconditioner="fem")
     stab = solve_static(*cantilever(10.0, ea=0.1), "nk", tol_res=1e-8, preconditioner="fem")
     assert stab.steps < plain.steps  # total CG iterations
     assert 0 < abs(stab.readout / plain.readout - 1) < 0.05
+    # block Jacobi on the true operator copes with the soft modes far better than the FEM AMG
+    bj = solve_static(*cantilever(10.0, ea=0.0), "nk", tol_res=1e-8, preconditioner="blockjacobi")
+    assert bj.info["preconditioner"] == "blockjacobi" and bj.steps < plain.steps
+    assert abs(bj.readout / plain.readout - 1) < 1e-6
 
 
 def test_solvers_that_miss_their_tolerance_raise():

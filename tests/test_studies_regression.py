@@ -1,0 +1,40 @@
+"""Regression tests on the accuracy ratios of the quick studies.
+
+Each quick study is recomputed from scratch (in a temporary cache) and its regression
+quantities (:mod:`studies.regression`) compared with the stored baselines, each with
+its own tolerance; the baselines say which commit and machine they came from.
+"""
+import pytest
+
+from studies import cases, regression
+from studies.executor import run_cases
+
+BASELINES = regression.load_baselines()
+
+
+@pytest.fixture(autouse=True)
+def fresh_cache(tmp_path, monkeypatch):
+    monkeypatch.setattr(cases, "CACHE", tmp_path)
+
+
+@pytest.mark.parametrize("study", sorted(BASELINES))
+def test_quick_study_ratios_match_baseline(study):
+    base = BASELINES[study]["quantities"]
+    got = regression.compute(study)
+    assert set(got) == set(base), "the study's quantities changed: regenerate the baselines on purpose"
+    moved = {k: (got[k]["value"], base[k]["value"]) for k in base if not regression.check(got[k]["value"], base[k])}
+    assert not moved, f"moved beyond tolerance (now, baseline): {moved}"
+
+
+def test_finished_case_is_not_recomputed_and_dask_gives_the_same_records(tmp_path):
+    from studies.tasks import hmps_static
+    sweep = [cases.Case("dask_smoke", hmps_static, dict(scene="axial_bar", scene_args={"l0": 5e-3},
+                                                        method="adr", re_factor=re)) for re in (2.1, 2.4)]
+    local = run_cases(sweep, progress=False)
+    again = run_cases(sweep, progress=False)
+    assert [r["wall_time"] for r in again] == [r["wall_time"] for r in local]  # read back, not rerun
+    for c in sweep:
+        c.path(cases.CACHE).unlink()
+    distributed = run_cases(sweep, scheduler="local", progress=False)
+    for a, b in zip(local, distributed):
+        assert a["result"]["readouts"] == pytest.approx(b["result"]["readouts"], rel=1e-12)
