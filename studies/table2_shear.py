@@ -24,7 +24,7 @@ def cases(quick: bool):
         args = {"l0": spacing(quick), "guided": guided}
         out += [Case(STUDY, hmps_static, dict(scene="shear_block", scene_args=args, method=m,
                                               re_factor=RE_FACTOR, nu_mps=NU_PER_L0 * args["l0"]))
-                for m in ("dr", "dli")]
+                for m in ("dr", "dli")]  # the paper's two methods, both held conditions
         out.append(Case(STUDY, fem_reference, dict(scene="shear_block", scene_args=args, h=5e-3,
                                                    refinements=[1, 2, 3])))
     return out

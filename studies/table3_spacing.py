@@ -7,8 +7,8 @@ the same problem and the paper's numbers; the observed order of HMPS is fitted t
 |HMPS/FEM - 1| over l0.  The load (5 mN, the one the paper's theory column implies) is
 immaterial: the case is linear, and the ratios are load-independent.
 
-Methods: the paper's dynamic relaxation where it is affordable (l0 >= 2 mm at full
-size, 4 mm quick) and the adaptive DR of issue 5 everywhere (same equilibrium, see
+Methods: the paper's dynamic relaxation where it is affordable (l0 = 4 mm) and the
+adaptive DR of issue 5 everywhere (same equilibrium, see
 ``tests/test_static_solvers.py``).
 
     python -m studies.table3_spacing [--quick]
@@ -37,8 +37,9 @@ def spacings(quick: bool):
 
 
 def paper_method_affordable(l0: float, quick: bool) -> bool:
-    """Viscous DR steps grow like (L/l0)^2: ~1e5 steps at 4 mm, ~1e6 at 1 mm (hours)."""
-    return l0 >= (4e-3 if quick else 2e-3)
+    """Viscous DR steps grow like (L/l0)^2 (2.1e5 steps at 4 mm and L = 0.16 m, 37 s; about
+    8e5 steps and ~15 min at 2 mm; hours at 1 mm): the paper's method runs at 4 mm only."""
+    return l0 >= 4e-3
 
 
 def cases(quick: bool):
