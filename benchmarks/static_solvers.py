@@ -198,7 +198,8 @@ def summarize(results):
           f"{'tip_err':>8} {'MiB':>6} {'speedup':>8}")
     for l0 in sizes:
         rs = [r for r in runs if r["l0"] == l0]
-        drs = [r for r in rs if r["solver"].startswith("dr") and "time_to_tol" in r and "error" not in r]
+        drs = [r for r in rs if r["solver"].startswith("dr") and "time_to_tol" in r and "error" not in r
+               and r.get("threads") in (None, "1")]
         for r in drs:  # measured / predicted on the same nu factor at another size
             if r.get("extrapolated"):
                 f = r["nu_mps"] / (2800 * l0)
@@ -219,6 +220,8 @@ def summarize(results):
             it = r.get("iterations") if not r["solver"].startswith("dr") else r.get("steps_to_tol")
             fe = r.get("force_evaluations") if not r["solver"].startswith("dr") else r.get("steps_to_tol")
             tag = " (extrap.)" if r.get("extrapolated") else ""
+            if r.get("threads") not in (None, "1"):
+                tag += f" [{r['threads']} thr]"
             fmt = lambda v, f: format(v, f) if isinstance(v, (int, float)) and v is not None else "-"
             print(f"{l0 * 1e3:>5g}mm {r['n']:>6} {r['solver'] + tag:<22} {fmt(t, '9.3g'):>9} "
                   f"{fmt(r.get('steps') if r['solver'].startswith('nk') else it, '12.0f'):>12} {fmt(fe, '8.0f'):>8} "
@@ -228,11 +231,38 @@ def summarize(results):
     results["summary"] = summary
 
 
+def add_runs(specs, measure_dr_s=120.0):
+    """Append runs ``l0@solver`` to the existing report (reference tips taken from it)."""
+    import json
+    with open(OUT) as fh:
+        results = json.load(fh)
+    ctx = mp.get_context("spawn")
+    for spec in specs:
+        l0s, name = spec.split("@")
+        l0 = float(l0s)
+        ref = next(r["tip"] for r in results["runs"]
+                   if r["l0"] == l0 and r["solver"] == "nk:blockjacobi:1e-9")
+        with ctx.Pool(1) as pool:
+            r = pool.map(run_one, [(l0, name, ref, measure_dr_s)])[0]
+        r["tip_error"] = abs(r["tip"] / ref - 1) if "tip" in r else None
+        r["added_later"] = True
+        results["runs"].append(r)
+        print({k: r.get(k) for k in ("l0", "solver", "threads", "time_to_tol", "steps", "residual",
+                                     "tip_error", "error")}, flush=True)
+        write_json(OUT, results)
+    summarize(results)
+    write_json(OUT, results)
+
+
 if __name__ == "__main__":
     ap = argparse.ArgumentParser()
     ap.add_argument("--sizes", default="4e-3,2e-3,1e-3")
     ap.add_argument("--nus", default="0.5,1,2", help="nu_MPS scan in units of 2800 m/s x l0")
     ap.add_argument("--measure-dr", type=float, default=120.0,
                     help="run DR to the band where the prediction says it takes at most this [s]")
+    ap.add_argument("--add", default="", help="append runs 'l0@solver,...' to the existing report")
     a = ap.parse_args()
+    if a.add:
+        add_runs(a.add.split(","), a.measure_dr)
+        raise SystemExit
     main([float(x) for x in a.sizes.split(",")], [float(x) for x in a.nus.split(",")], a.measure_dr)
