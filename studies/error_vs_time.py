@@ -9,14 +9,23 @@ share the error and differ in cost; finer spacing buys accuracy at a price.
     python -m studies.error_vs_time [--quick]
 """
 import matplotlib.pyplot as plt
-import numpy as np
 
 from . import table3_spacing
+from .cases import Case
 from .report import save_figure, write_table
+from .tasks import hmps_static
+
+STUDY = "error_vs_time"
 
 
 def cases(quick: bool):
-    return table3_spacing.cases(quick)
+    """Table 3's cases (dr, nk, FEM) plus adaptive DR and kinetic damping where they are cheap
+    (l0 >= 2 mm), as separate methods."""
+    extra = [Case(STUDY, hmps_static, dict(scene="cantilever", scene_args={"l0": l0, "length": L}, method=m,
+                                           re_factor=table3_spacing.RE_FACTOR))
+             for L in table3_spacing.LENGTHS for l0 in table3_spacing.spacings(quick) if l0 >= 2e-3
+             for m in ("adr", "kd")]
+    return table3_spacing.cases(quick) + extra
 
 
 def report(records, quick: bool):
@@ -24,8 +33,9 @@ def report(records, quick: bool):
     df["error"] = (df["hmps/FEM"] - 1).abs()
     fig, ax = plt.subplots(figsize=(6.5, 4.5))
     markers = {0.04: "s", 0.08: "^", 0.16: "o"}
+    colours = {"dr": "k", "adr": "C0", "nk": "C1", "kd": "C2"}
     for (method, L), g in df.groupby(["method", "L_m"]):
-        ax.loglog(g.wall_s, g.error, markers[L] + ("-" if method != "dr" else "--"),
+        ax.loglog(g.wall_s, g.error, markers[L] + ("-" if method != "dr" else "--"), color=colours.get(method),
                   label=f"{method}, L = {L:g} m")
         for _, r in g.iterrows():
             ax.annotate(f"{r.l0_mm:g} mm", (r.wall_s, r.error), fontsize=7, xytext=(3, 3), textcoords="offset points")
@@ -33,13 +43,16 @@ def report(records, quick: bool):
            title="Cantilever: error against run time")
     ax.legend(fontsize=7)
     g = df[df.L_m == 0.16]
-    speed = (g[g.method == "dr"].set_index("l0_mm").wall_s / g[g.method == table3_spacing.FAST].set_index("l0_mm").wall_s).dropna()
-    reading = (f"Same error, different cost: at L = 0.16 m adaptive DR reaches the equilibrium "
-               f"{speed.min():.0f}-{speed.max():.0f}x sooner than the paper's viscous DR; halving l0 cuts the "
-               f"error from {g.error.max():.2f} to {g.error.min():.3f}.")
+    t = g.pivot_table(index="l0_mm", columns="method", values="wall_s")
+    coarse = t.index.max()
+    fastest = t.loc[coarse].drop("dr").idxmin()
+    reading = (f"Same error, different cost: at L = 0.16 m and l0 = {coarse:g} mm the fastest solver ({fastest}) "
+               f"reaches the paper's equilibrium {t.loc[coarse, 'dr'] / t.loc[coarse, fastest]:.0f}x sooner than "
+               f"viscous DR; refining l0 from {g.l0_mm.max():g} to {g.l0_mm.min():g} mm cuts the error from "
+               f"{g.error.max():.2f} to {g.error.min():.3f} at {t.loc[t.index.min()].min():.0f} s.")
     cols = ["L_m", "l0_mm", "method", "hmps/FEM", "error", "wall_s", "steps", "particles"]
     return [save_figure(fig, "error_vs_time", reading, quick),
-            write_table(df[cols], "error_vs_time", reading, quick, "From the table3_spacing cases.")]
+            write_table(df[cols], "error_vs_time", reading, quick, "From the table3_spacing cases (dr, nk with tol_res 1e-4), plus adr and kd.")]
 
 
 if __name__ == "__main__":

@@ -24,7 +24,7 @@ STUDY = "fig3_viscosity"
 def setting(quick: bool):
     """(l0, nu values [m^2/s]): the nu_MPS scale with l0 (stability limit ~2800 m/s x l0)."""
     l0 = 4e-3  # at 2 mm each run is ~8e5 steps (~15 min): the sweep stays at the paper's coarsest spacing
-    factors = (500, 1250, 2500) if quick else (250, 500, 1250, 2500, 3500)
+    factors = (500, 1250, 2500) if quick else (500, 1250, 2500, 3500)
     return l0, [f * l0 for f in factors]
 
 

@@ -18,7 +18,7 @@ RADII = (2.1, 2.5, 3.0, 3.5, 4.0)
 
 
 def scenes(quick: bool):
-    l0 = 4e-3 if quick else 2e-3
+    l0 = 4e-3  # at 2 mm, re = 4 l0 means 116 neighbours and minutes per case
     return [("cantilever", {"l0": l0, "length": 0.08}, "tip", 0.01),
             ("axial_bar", {"l0": l0 / 2}, "delta", 5e-3)]
 
@@ -35,7 +35,7 @@ def cases(quick: bool):
 
 def summarize(records) -> pd.DataFrame:
     rows, k = [], 0
-    for scene, args, q, _ in scenes(records[0]["params"]["scene_args"]["l0"] == 4e-3):
+    for scene, args, q, _ in scenes(True):
         group, fem = records[k:k + len(RADII)], records[k + len(RADII)]
         k += len(RADII) + 1
         ref = fem["result"]["readouts"][q]["value"]

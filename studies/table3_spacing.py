@@ -8,7 +8,7 @@ the same problem and the paper's numbers; the observed order of HMPS is fitted t
 immaterial: the case is linear, and the ratios are load-independent.
 
 Methods: the paper's dynamic relaxation where it is affordable (l0 = 4 mm) and the
-adaptive DR of issue 5 everywhere (same equilibrium, see
+Newton–Krylov solver of issue 5 everywhere (same equilibrium, see
 ``tests/test_static_solvers.py``).
 
     python -m studies.table3_spacing [--quick]
@@ -29,7 +29,8 @@ PAPER_THEORY = {0.04: 3.18e-11, 0.08: 3.05e-10, 0.16: 2.44e-9}
 PAPER = {(0.04, 4e-3): 1.53e-10, (0.04, 2e-3): 5.06e-11, (0.04, 1e-3): 4.67e-11,
          (0.08, 4e-3): 5.23e-10, (0.08, 2e-3): 3.52e-10, (0.08, 1e-3): 3.27e-10,
          (0.16, 4e-3): 3.46e-9, (0.16, 2e-3): 2.70e-9, (0.16, 1e-3): 2.52e-9}
-FAST = "adr"
+FAST = "nk"  # Newton–Krylov, block Jacobi: the fastest linear solver of issue 5
+FAST_OPTIONS = {"tol_res": 1e-4}  # tip within ~1e-8 of the converged one (issue 5 benchmark)
 
 
 def spacings(quick: bool):
@@ -48,13 +49,13 @@ def cases(quick: bool):
         for l0 in spacings(quick):
             args = {"l0": l0, "length": L}
             out.append(Case(STUDY, hmps_static, dict(scene="cantilever", scene_args=args, method=FAST,
-                                                     re_factor=RE_FACTOR)))
+                                                     re_factor=RE_FACTOR, **FAST_OPTIONS)))
             if paper_method_affordable(l0, quick):
                 out.append(Case(STUDY, hmps_static, dict(scene="cantilever", scene_args=args, method="dr",
                                                          re_factor=RE_FACTOR, nu_mps=NU_PER_L0 * l0)))
             # the clamp and the loaded layer are l0-thick slabs: one FEM reference per (L, l0)
             out.append(Case(STUDY, fem_reference, dict(scene="cantilever", scene_args=args, h=0.01,
-                                                       refinements=[1, 2, 3] if quick else [2, 3, 4])))
+                                                       refinements=[1, 2, 3])))
     return out
 
 
@@ -101,7 +102,7 @@ def report(records, quick: bool):
             "docstring for why); re = 2.1 l0. 'paper/paper_theory' is the paper's own ratio (its theory "
             "column). FEM: Hex2, Richardson over three meshes (gci = estimated relative error). "
             f"Methods: dr = the paper's viscous dynamic relaxation (nu_MPS = {NU_PER_L0:g} m/s x l0), "
-            f"{FAST} = adaptive dynamic relaxation (issue 5), same equilibrium.")
+            f"{FAST} = Newton–Krylov with block-Jacobi CG (issue 5, residual 1e-4), same equilibrium.")
     return [write_table(df, STUDY, reading, quick, note)]
 
 
