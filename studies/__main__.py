@@ -4,6 +4,7 @@
 """
 import argparse
 import importlib
+import json
 import time
 
 from .executor import run_cases
@@ -21,16 +22,16 @@ def parser(description: str) -> argparse.ArgumentParser:
     return p
 
 
-def run_study(module, quick: bool, workers: int = 1, scheduler=None) -> list:
-    """Run one study module's cases and write its outputs; returns the outputs."""
+def run_study(module, quick: bool, workers: int = 1, scheduler=None):
+    """Run one study module's cases and write its outputs; returns (outputs, records)."""
     name = module.__name__.rsplit(".", 1)[-1]
     records = run_cases(module.cases(quick), workers, scheduler, desc=name)
-    return module.report(records, quick)
+    return module.report(records, quick), records
 
 
 def main_single(module):
     args = parser(module.__doc__.strip().splitlines()[0]).parse_args()
-    for o in run_study(module, args.quick, args.workers, args.scheduler):
+    for o in run_study(module, args.quick, args.workers, args.scheduler)[0]:
         print(f"{o.path}: {o.reading}")
 
 
@@ -40,14 +41,22 @@ def main():
     args = p.parse_args()
     names = [n for n in args.only.split(",") if n] or STUDIES
     t0 = time.perf_counter()
-    outputs = []
+    outputs, compute, seen = [], {}, set()
     for name in names:
         module = importlib.import_module(f"studies.{name}")
-        outputs += run_study(module, args.quick, args.workers, args.scheduler)
-        for o in outputs[-1:]:
+        outs, records = run_study(module, args.quick, args.workers, args.scheduler)
+        outputs += outs
+        compute[name] = 0.0
+        for r in records:  # a case shared by two studies counts once
+            key = (r["study"], r["task"], json.dumps(r["params"], sort_keys=True))
+            if key not in seen:
+                seen.add(key)
+                compute[name] += r["wall_time"]
+        for o in outs[-1:]:
             print(f"{o.path}: {o.reading}")
-    write_index(outputs, args.quick, time.perf_counter() - t0)
-    print(f"{len(outputs)} outputs in {time.perf_counter() - t0:.0f} s")
+    write_index(outputs, args.quick, time.perf_counter() - t0, compute)
+    print(f"{len(outputs)} outputs in {time.perf_counter() - t0:.0f} s "
+          f"(the cases took {sum(compute.values()):.0f} s when computed)")
 
 
 if __name__ == "__main__":

@@ -3,6 +3,9 @@
 Each docstring states the claim the case checks and its reference; the defaults are
 the paper's where it gives them and a documented choice where it does not.
 """
+import math
+
+from hmps.errors import InputError
 from hmps.lattice import Region, slab
 from hmps.material import STEEL, Material
 
@@ -108,5 +111,49 @@ def cantilever(l0: float = 1e-3, length: float = 0.16, depth: float = 0.02, forc
         claim="tip deflection of a clamped beam under a tip load", monitor="tip")
 
 
-SCENES = {"axial_bar": axial_bar, "shear_block": shear_block, "cantilever": cantilever}
+def midspan_beam(l0: float = 1e-3, span: float = 0.16, depth: float = 0.02, force: float = 210e3,
+                 supports: str = "fixed-fixed", support_layers: int = 4, material: Material = STEEL) -> Scene:
+    """Large-deformation beams of the paper's Fig. 5 (worked out in the large-deformation issue).
+
+    Claim: the mid-span deflection of a beam under a large mid-span load, where membrane
+    action of axially held supports stiffens the response (geometric nonlinearity).
+    The paper gives neither dimensions nor supports; defaults: the cantilever's section
+    and span 0.16 m between the support slabs, which lie *outside* the span (the body is
+    ``span + 2 support_layers l0`` long), the load P in -z spread over the two particle
+    layers at mid-span.  ``supports``:
+    ``"fixed-fixed"`` (paper: P = 210 kN) holds both end slabs in x, y, z;
+    ``"pin-pin"`` (paper's simply supported beam, P = 420 kN, axially held) holds, at each
+    end, the particle row along y at mid-depth of the layer next to the span in x, y, z
+    (a line support, free to rotate; the rest of the end slab is free);
+    ``"pin-roller"`` is the same with the second line free in x (axially free).
+    Read-out: ``mid`` = mean u_z of the loaded layers, sign flipped (downward positive).
+    Reference: Fig. 5 of the seed paper (no numbers given); SVK FEM of the same problem.
+    """
+    if supports not in ("fixed-fixed", "pin-pin", "pin-roller"):
+        raise InputError("supports", f"choose 'fixed-fixed', 'pin-pin' or 'pin-roller', got {supports!r}")
+    n_span = round(span / l0)
+    n = n_span + 2 * support_layers
+    if supports == "fixed-fixed":
+        held = (Support(layer(0, 0, l0, support_layers), "xyz"),
+                Support(layer(0, n - support_layers, l0, support_layers), "xyz"))
+    else:
+        zc = (round(depth / l0) // 2) * l0  # the particle row at (or just above) mid-depth
+
+        def pin(index):
+            return Region((index * l0, -math.inf, zc), ((index + 1) * l0, math.inf, zc + l0))
+
+        held = (Support(pin(support_layers - 1), "xyz"),
+                Support(pin(n - support_layers), "yz" if supports == "pin-roller" else "xyz"))
+    loaded = layer(0, n // 2 - 1, l0, 2)
+    I = depth ** 4 / 12
+    linear = force * span ** 3 / ((192 if supports == "fixed-fixed" else 48) * material.E * I)
+    return Scene(
+        name=f"beam_{supports}", size=(n * l0, depth, depth), l0=l0, material=material,
+        supports=held, loads=(Load(loaded, (0.0, 0.0, -force)),),
+        readouts={"mid": Readout(loaded, "z", scale=-1.0)}, theory={"mid": linear},
+        claim="mid-span deflection of a beam under a large mid-span load", nonlinear=True, monitor="mid")
+
+
+SCENES = {"axial_bar": axial_bar, "shear_block": shear_block, "cantilever": cantilever,
+          "midspan_beam": midspan_beam}
 """Scene factories by name (case parameters refer to scenes by these names)."""

@@ -38,3 +38,19 @@ def test_finished_case_is_not_recomputed_and_dask_gives_the_same_records(tmp_pat
     distributed = run_cases(sweep, scheduler="local", progress=False)
     for a, b in zip(local, distributed):
         assert a["result"]["readouts"] == pytest.approx(b["result"]["readouts"], rel=1e-12)
+
+
+@pytest.mark.slow
+def test_full_table3_hmps_bending_converges_to_fem():
+    """Full Table 3 (l0 = 4, 2, 1 mm): HMPS/FEM falls monotonically towards 1 for every
+    length, at a fitted order 1.2-2.2 (measured 1.44, 1.59, 1.73), and is within 10 % at
+    l0 = 1 mm (measured 1.084, 1.054, 1.037)."""
+    from studies import table3_spacing as t3
+    df = t3.summarize(run_cases(t3.cases(False), progress=False))
+    fast = df[df.method == t3.FAST].sort_values("l0_mm")
+    for L, g in fast.groupby("L_m"):
+        ratios = g["hmps/FEM"].to_numpy()  # finest spacing first
+        assert (ratios > 1).all() and (ratios[1:] > ratios[:-1]).all(), (L, ratios)
+        assert ratios[0] < 1.1
+    orders = t3.observed_orders(df)
+    assert all(1.2 < p < 2.2 for p in orders.values())
