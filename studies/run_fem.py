@@ -13,6 +13,7 @@ import time
 import numpy as np
 
 import fem_reference as fem
+from hmps.errors import InputError, NotConvergedError
 from fem_reference.mesh import elements_in
 from fem_reference.stress import cell_average, quadrature_stresses
 
@@ -77,7 +78,7 @@ def reference(scene: Scene, h: float, refinements=(1, 2, 3), element: str = REFE
         try:
             fit = fem.richardson(hs, vals)
             out[name] = {"value": fit.value, "gci": fit.gci_fine, "order": fit.order, "fine": vals[-1]}
-        except Exception:  # a read-out that is exact on every mesh (e.g. a resultant stress)
+        except (InputError, NotConvergedError):  # exact on every mesh (e.g. a resultant stress): no order
             out[name] = {"value": vals[-1], "gci": abs(vals[-1] - vals[-2]) / abs(vals[-1]),
                          "order": float("nan"), "fine": vals[-1]}
     out["_stats"] = {"n_dof": [s["n_dof"] for _, s in runs], "wall_time": [s["wall_time"] for _, s in runs],
