@@ -157,7 +157,6 @@ def main(sizes, nus, measure_dr_s=120.0, kd_max_n=10_000):
     ctx = mp.get_context("spawn")
     results = {"provenance": provenance(), "case": {"L": L, "b": B, "P": P, "re_factor": 2.1},
                "numba_threads": __import__("os").environ.get("NUMBA_NUM_THREADS"), "runs": []}
-    from hmps.stability import DEFAULT_COURANT
     for l0 in sizes:
         with ctx.Pool(1) as pool:
             refrun = pool.map(run_one, [(l0, "nk:blockjacobi:1e-9", None)])[0]

@@ -18,7 +18,7 @@ from hmps.material import Material
 from .assembly import Scatter
 from .elements import element_spec, gradients, scalar_basis, vector_element_dofs
 from .mesh import REL_TOL, box_mesh, check_aligned, elements_in, facets_in, on_boundary, points_in
-from .regions import Load, Support, check_body, check_load, check_support, flat_axes
+from .regions import Load, Support, check_body, check_load, check_support
 
 
 @LinearForm

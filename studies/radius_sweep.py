@@ -17,15 +17,16 @@ STUDY = "radius_sweep"
 RADII = (2.1, 2.5, 3.0, 3.5, 4.0)
 
 
-def scenes(quick: bool):
-    l0 = 4e-3  # at 2 mm, re = 4 l0 means 116 neighbours and minutes per case
+def scenes():
+    """The swept scenes, quick and full alike (at 2 mm, re = 4 l0 means 116 neighbours and minutes per case)."""
+    l0 = 4e-3
     return [("cantilever", {"l0": l0, "length": 0.08}, "tip", 0.01),
             ("axial_bar", {"l0": l0 / 2}, "delta", 5e-3)]
 
 
 def cases(quick: bool):
     out = []
-    for scene, args, _, h in scenes(quick):
+    for scene, args, _, h in scenes():
         # physical mass: the Gershgorin mass needs the assembled tangent, which covers re < 2.5 l0 only
         out += [Case(STUDY, hmps_static, dict(scene=scene, scene_args=args, method="adr", mass="physical",
                                               re_factor=re)) for re in RADII]
@@ -35,7 +36,7 @@ def cases(quick: bool):
 
 def summarize(records) -> pd.DataFrame:
     rows, k = [], 0
-    for scene, args, q, _ in scenes(True):
+    for scene, args, q, _ in scenes():
         group, fem = records[k:k + len(RADII)], records[k + len(RADII)]
         k += len(RADII) + 1
         ref = fem["result"]["readouts"][q]["value"]

@@ -1,7 +1,6 @@
 """Stress measures and .vtu output."""
 import meshio
 import numpy as np
-import pytest
 
 from fem_reference import Load, Region, Support, build_model, quadrature_stresses, solve_svk, write_vtu
 from fem_reference.stress import von_mises
