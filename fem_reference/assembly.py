@@ -13,8 +13,10 @@ from __future__ import annotations
 import numpy as np
 import scipy.sparse as sp
 
-CHUNK_ENTRIES = 4_000_000
-"""Element-matrix entries per chunk (about 32 MB of float64 per temporary)."""
+CHUNK_ENTRIES = 300_000
+"""Element-matrix entries per chunk (about 2.4 MB of float64 per temporary): small enough
+to be reused from the allocator instead of freshly page-faulted (0.46 -> 0.28 s for the
+SVK tangent of 1,200 Hex2 elements; 4M entries was slower)."""
 
 
 class Scatter:
@@ -90,16 +92,21 @@ def svk_element_tangents(G, dx, ue, mu, lam) -> np.ndarray:
     eye = np.eye(3)
     for s in _chunks(ne, 3 * nbf):
         g, w = G[s], dx[s]
+        m = g.shape[0]
         F = deformation_gradient(g, ue[s])
         S = svk_stress(F, mu, lam)
-        A = np.einsum("eqiJ,eqaJ->eqai", F, g, optimize=True)
-        Aw = A * w[:, :, None, None]
-        t1 = np.einsum("eqai,eqbk->eaibk", Aw, A, optimize=True)
+        A = np.einsum("eqiJ,eqaJ->eqai", F, g, optimize=True).reshape(m, nq, 3 * nbf)
+        Aw = A * w[:, :, None]
+        # the q-sums as batched matrix products (BLAS), not einsum loops
+        t1 = np.matmul(Aw.transpose(0, 2, 1), A).reshape(m, nbf, 3, nbf, 3)
         k = lam * t1 + mu * t1.transpose(0, 1, 4, 3, 2)
-        FFt = np.einsum("eqiK,eqkK->eqik", F, F) * w[:, :, None, None]
-        gg = np.einsum("eqaJ,eqbJ->eqab", g, g, optimize=True)
-        k += mu * np.einsum("eqik,eqab->eaibk", FFt, gg, optimize=True)
-        gsg = np.einsum("eqaJ,eqJL,eqbL,eq->eab", g, S, g, w, optimize=True)
+        FFt = (np.einsum("eqiK,eqkK->eqik", F, F) * w[:, :, None, None]).reshape(m, nq, 9)
+        gg = np.matmul(g, g.transpose(0, 1, 3, 2)).reshape(m, nq, nbf * nbf)
+        ffgg = np.matmul(FFt.transpose(0, 2, 1), gg).reshape(m, 3, 3, nbf, nbf)
+        k += mu * ffgg.transpose(0, 3, 1, 4, 2)
+        sg = np.matmul(g, S * w[:, :, None, None])  # (e, q, a, L)
+        gsg = np.matmul(sg.transpose(0, 2, 1, 3).reshape(m, nbf, nq * 3),
+                        g.transpose(0, 1, 3, 2).reshape(m, nq * 3, nbf))
         k += gsg[:, :, None, :, None] * eye[None, None, :, None, :]
         out[s] = k.reshape(-1, 3 * nbf, 3 * nbf)
     return out

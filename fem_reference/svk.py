@@ -7,7 +7,9 @@ finite differences in the tests).  Loads are dead loads (fixed reference directi
 magnitude), as on the particle side.
 
 Newton with load steps: lambda goes 0 -> 1 in ``n_steps`` increments; each increment is
-solved by full Newton with an energy line search (``_line_search``).  If an increment does not
+solved by full Newton with an energy line search (``_line_search``), starting from the
+secant extrapolation of the last two converged states when that lowers the residual
+(it saves about one Newton iteration per increment on the beams of Fig. 5).  If an increment does not
 converge in ``max_iter`` iterations (or the residual blows up), the increment is halved
 and retried from the last converged state (cut-back); after ``max_cutbacks`` halvings in
 a row the solve raises :class:`NotConvergedError` carrying the step reports.
@@ -56,6 +58,7 @@ class SvkResult:
     u: np.ndarray
     steps: list = field(default_factory=list)
     wall_time: float = 0.0
+    records: list = field(default_factory=list)  # (load factor, record(u)) per converged increment
 
 
 def _element_dofs(model: FemModel, u: np.ndarray) -> np.ndarray:
@@ -139,27 +142,41 @@ def newton_increment(model, u, lam, rtol, max_iter, method):
 
 
 def solve_svk(model: FemModel, n_steps: int = 5, rtol: float = NEWTON_RTOL, max_iter: int = 20,
-              max_cutbacks: int = 6, method: str = "auto", verbose: bool = False) -> SvkResult:
-    """Load-stepped Newton solve of the SVK problem to the full load (lambda = 1)."""
+              max_cutbacks: int = 6, method: str = "auto", verbose: bool = False,
+              record=None) -> SvkResult:
+    """Load-stepped Newton solve of the SVK problem to the full load (lambda = 1).
+
+    ``record(u)``, if given, is called after every converged increment; its results are
+    kept in ``SvkResult.records`` as ``(load_factor, value)`` (load-deflection curves).
+    """
     if int(n_steps) != n_steps or n_steps < 1:
         raise InputError("n_steps", f"number of load steps must be a positive integer, got {n_steps!r}")
     t0 = time.perf_counter()
     u = np.zeros(model.n_dof)
     lam, dlam, cutbacks = 0.0, 1.0 / n_steps, 0
-    steps = []
+    steps, records = [], []
+    previous = None  # (load factor, u) of the converged state before the current one
     while lam < 1.0 - 1e-12:
         target = min(1.0, lam + dlam)
-        u_new, rep = newton_increment(model, u, target, rtol, max_iter, method)
+        start = u
+        if previous is not None:  # secant predictor along the load path
+            trial = u + (target - lam) / (lam - previous[0]) * (u - previous[1])
+            if np.linalg.norm(residual(model, trial, target)) < np.linalg.norm(residual(model, u, target)):
+                start = trial
+        u_new, rep = newton_increment(model, start, target, rtol, max_iter, method)
         steps.append(rep)
         if verbose:
             print(f"  lambda={target:.4f} it={rep.iterations} |R|={rep.residuals[-1]:.3e} ok={rep.converged}")
         if rep.converged:
+            previous = (lam, u)
             u, lam, cutbacks = u_new, target, 0
+            if record is not None:
+                records.append((lam, record(u)))
             continue
         cutbacks += 1
         if cutbacks > max_cutbacks:
             raise NotConvergedError(f"SVK Newton failed at load factor {target:.5f} after {max_cutbacks} "
                                     f"cut-backs (last residual {rep.residuals[-1]:.3e})",
-                                    stats=SvkResult(model, u, steps, time.perf_counter() - t0))
+                                    stats=SvkResult(model, u, steps, time.perf_counter() - t0, records))
         dlam *= 0.5
-    return SvkResult(model, u, steps, time.perf_counter() - t0)
+    return SvkResult(model, u, steps, time.perf_counter() - t0, records)

@@ -18,6 +18,14 @@ from .model import ParticleModel
 
 NO_MONITOR = Monitor(np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros(0))
 
+# Energy guard: the kinetic energy of a run can never exceed the energy put into it (the
+# initial kinetic + strain energy plus the work of the loads; viscosity only removes
+# energy).  Near the stability limit the plain energy of symplectic Euler oscillates about
+# the conserved modified energy by up to 1/(1 - w dt/2) (20x at 0.95 of the limit), so the
+# guard allows 1e4 (two orders of magnitude in velocity): it fires only on runaway growth,
+# which above the limit is a factor of >= 1.3 per step, long before the state overflows.
+ENERGY_GROWTH_LIMIT = 1e4
+
 # Below this many neighbour pairs a step is a few hundred microseconds of work and the
 # kernels run on one thread: the parallel launch costs more than it saves, and on a
 # loaded machine a parallel region waits for a descheduled thread (measured: 13 ms per
@@ -61,8 +69,10 @@ def displacement_gradients(model: ParticleModel, u: np.ndarray) -> np.ndarray:
 class Stepper:
     """State and work arrays of one dynamic run."""
 
+    energy_limit = ENERGY_GROWTH_LIMIT  # set to math.inf on an instance to switch the guard off
+
     def __init__(self, model: ParticleModel, dt: float, nu_mps: float = 0.0,
-                 ramp_time: float = 0.0, monitor: Monitor = NO_MONITOR):
+                 ramp_time: float = 0.0, monitor: Monitor = NO_MONITOR, dt_limit: float | None = None):
         if not (math.isfinite(dt) and dt > 0):
             raise InputError("dt", f"time step must be positive, got {dt!r}")
         self.model, self.dt, self.nu_mps = model, float(dt), nu_mps
@@ -78,10 +88,15 @@ class Stepper:
         self.t = 0.0
         self.steps = 0
         self.wall = 0.0
+        self.dt_limit = dt_limit  # estimated stability limit, for diagnoses (computed on demand)
+        self.energy_in = None  # initial energy, taken at the first advance
+        self.work_peak = 0.0  # largest |work of the load| seen at a check
 
     def advance(self, nsteps: int) -> np.ndarray:
         """Advance ``nsteps`` steps; returns the read-out after each of them."""
         history = np.empty(nsteps)
+        if self.energy_in is None:
+            self.energy_in = self._initial_energy()
         t0 = time.perf_counter()
         with kernel_threads(self.model):
             kernels.advance(self.model.geometry, self.phys, self.loads, self.u, self.v, self.H,
@@ -97,13 +112,53 @@ class Stepper:
         return kernels.load_scale(self.t, self.loads.ramp_time)
 
     # --- diagnostics ---------------------------------------------------------------
+    def _initial_energy(self) -> float:
+        """Kinetic + strain (+ stabilization) energy of the state the run starts from [J]."""
+        if not (np.any(self.u) or np.any(self.v)):
+            return 0.0
+        e = self.energies()
+        return e["kinetic"] + e["strain"] + e["stabilization"]
+
+    def kinetic_energy(self) -> float:
+        return 0.5 * self.model.material.rho * self.model.volume * float(np.sum(self.v ** 2))
+
+    def load_work(self) -> float:
+        """``scale f_ext . u`` [J]: the work of the current load (exact for a load held constant)."""
+        return self.load_scale * self.model.volume * float(np.sum(self.loads.fext * self.loads.mask * self.u))
+
+    def limit_text(self) -> str:
+        """'dt = ... s, estimated stability limit ... s (dt/limit = ...)' for a diagnosis."""
+        if self.dt_limit is None:
+            from .stability import critical_time_step  # stability imports this module
+            try:
+                self.dt_limit = critical_time_step(self.model, self.nu_mps)
+            except Exception:  # noqa: BLE001 - a diagnosis must not fail on its own estimate
+                return f"dt = {self.dt:.4g} s"
+        return (f"dt = {self.dt:.4g} s, estimated stability limit {self.dt_limit:.4g} s "
+                f"(dt/limit = {self.dt / self.dt_limit:.3g})")
+
+    def check_energy(self):
+        """DivergenceError if the kinetic energy exceeds ENERGY_GROWTH_LIMIT x the energy supplied."""
+        self.work_peak = max(self.work_peak, abs(self.load_work()))
+        supplied = (self.energy_in or 0.0) + self.work_peak
+        ke = self.kinetic_energy()
+        if ke > self.energy_limit * supplied and ke > 0.0:
+            raise DivergenceError(
+                f"runaway energy by step {self.steps} (t = {self.t:.4g} s): kinetic energy {ke:.3g} J "
+                f"exceeds {self.energy_limit:g} x the energy supplied ({supplied:.3g} J); stopped before "
+                f"the state became non-finite: {self.limit_text()}; the time step is above the "
+                "stability limit", stats={"steps": self.steps, "t": self.t, "kinetic": ke,
+                                          "supplied": supplied, "dt": self.dt, "dt_limit": self.dt_limit})
+
     def check_health(self):
-        """Stop with a diagnosis if the state is non-finite or a particle is inverted (det F <= 0)."""
+        """Stop with a diagnosis if the state is non-finite, its energy runs away, or a particle
+        is inverted (det F <= 0)."""
         if not (np.isfinite(self.u).all() and np.isfinite(self.v).all()):
             raise DivergenceError(
-                f"state became non-finite by step {self.steps} (t = {self.t:.4g} s, dt = {self.dt:.4g} s): "
+                f"state became non-finite by step {self.steps} (t = {self.t:.4g} s, {self.limit_text()}): "
                 "the time step is above the stability limit or the load inverts the body",
-                stats={"steps": self.steps, "t": self.t})
+                stats={"steps": self.steps, "t": self.t, "dt": self.dt, "dt_limit": self.dt_limit})
+        self.check_energy()
         J = np.linalg.det(self.H + np.eye(3))
         if J.min() <= 0.0:
             i = int(np.argmin(J))

@@ -221,6 +221,11 @@ def _residual_and_energy(model, phys, lam, fext, u, H, Q, out, zero):
     return out.ravel().copy(), energy - lam * float(fext @ u)
 
 
+def min_det_f(model, u) -> float:
+    """Smallest det F over the particles for the flat displacement vector ``u``."""
+    return float(np.linalg.det(displacement_gradients(model, u.reshape(model.n, 3)) + np.eye(3)).min())
+
+
 def newton_krylov(model, monitor, load_steps: int = 1, tol_res: float = 1e-8,
                   krylov: str = "cg", preconditioner: str = "auto", ea=None,
                   max_newton: int = 30, max_krylov: int = 20000, eta_max: float = 0.1,
@@ -311,7 +316,15 @@ def newton_krylov(model, monitor, load_steps: int = 1, tol_res: float = 1e-8,
             else:
                 rtol = min(0.5, max(full, min(eta_max, res, 0.9 * (res / res_prev) ** 2)))
             res_prev = res
-            du, k = solve(A, r, rtol)
+            try:
+                du, k = solve(A, r, rtol)
+            except NotConvergedError as e:
+                raise NotConvergedError(
+                    f"Newton at load factor {lam:g}, iteration {it}: {e}; smallest det F of the iterate "
+                    f"{min_det_f(model, u):.3g} (an indefinite tangent: the load passes a limit point of "
+                    "the SVK law, e.g. crushing, or inverts the body)",
+                    stats={"newton_iterations": newton_its, "residual": res, "load_factor": lam,
+                           "det_F_min": min_det_f(model, u)}) from e
             products += A.products
             krylov_its.append(k)
             slope = -float(r @ du)  # d pi / d alpha at alpha = 0 (< 0 for an SPD tangent)
@@ -334,9 +347,8 @@ def newton_krylov(model, monitor, load_steps: int = 1, tol_res: float = 1e-8,
         u_last = u_conv
         history.append(evaluate(monitor, u.reshape(n, 3)))
     U = u.reshape(n, 3)
-    J = np.linalg.det(displacement_gradients(model, U) + np.eye(3))
-    if J.min() <= 0:
-        raise NotConvergedError(f"equilibrium found has an inverted particle (det F = {J.min():.3g})",
+    if min_det_f(model, u) <= 0:
+        raise NotConvergedError(f"equilibrium found has an inverted particle (det F = {min_det_f(model, u):.3g})",
                                 stats={"residual": res})
     return dict(u=U, readout=evaluate(monitor, U), iterations=newton_its,
                 force_evaluations=force_evals + products + setup_products, residual=res,

@@ -67,3 +67,48 @@ def critical_time_step(model: ParticleModel, nu_mps: float = 0.0, u=None) -> flo
     if w2 <= 0:
         return 2.0 / g if g > 0 else math.inf
     return (-g / 2 + math.sqrt(g * g / 4 + w2)) / (w2 / 2)
+
+
+# --- the measured limit ------------------------------------------------------------------
+
+def run_from_noise(model: ParticleModel, dt: float, steps: int, chunk: int = 100,
+                   amplitude: float = 1e-9, guard: bool = True):
+    """Free run from random displacements (``amplitude`` l0, free DOFs; every mode excited);
+    returns the :class:`Stepper`.  DivergenceError when it blows up (checked every ``chunk``)."""
+    from .integrator import Stepper
+    s = Stepper(model, dt)
+    if not guard:
+        s.energy_limit = math.inf
+    s.u[:] = amplitude * model.l0 * np.random.default_rng(0).standard_normal(s.u.shape) * model.mask
+    while s.steps < steps:
+        s.advance(min(chunk, steps - s.steps))
+    return s
+
+
+def is_stable(model: ParticleModel, dt: float, steps: int) -> bool:
+    """True if a free run from noise survives ``steps`` steps of size ``dt`` (energy guard on)."""
+    from .errors import DivergenceError
+    try:
+        run_from_noise(model, dt, steps)
+    except DivergenceError:
+        return False
+    return True
+
+
+def measured_time_step_limit(model: ParticleModel, guess: float, steps: int = 2000,
+                             rtol: float = 0.001) -> float:
+    """Largest stable dt by bisection (relative width ``rtol``), bracketed around ``guess``.
+
+    A run counts as stable when it survives ``steps`` steps from noise: above the limit the
+    highest mode grows by >= 1.03 a step at 1.0001x the limit (symplectic Euler's
+    amplification), so 2000 steps reveal any step more than ~0.01 % too large.
+    """
+    lo, hi = 0.8 * guess, 1.25 * guess
+    while not is_stable(model, lo, steps):
+        lo, hi = 0.5 * lo, lo
+    while is_stable(model, hi, steps):
+        lo, hi = hi, 2.0 * hi
+    while hi - lo > rtol * lo:
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if is_stable(model, mid, steps) else (lo, mid)
+    return lo

@@ -20,8 +20,8 @@ import time
 import numpy as np
 from tqdm.auto import tqdm
 
-from .errors import InputError, NotConvergedError
-from .integrator import Stepper
+from .errors import DivergenceError, InputError, NotConvergedError
+from .integrator import Stepper, displacement_gradients
 from .kernels import Monitor
 from .model import ParticleModel
 from .stability import DEFAULT_COURANT, cfl_time_step, critical_time_step
@@ -57,7 +57,7 @@ class StaticResult:
     @property
     def stats(self) -> dict:
         """The numbers a report needs to say how this answer converged."""
-        out = {k: getattr(self, k) for k in ("method", "steps", "sim_time", "wall_time", "residual",
+        out = {k: getattr(self, k) for k in ("method", "readout", "steps", "sim_time", "wall_time", "residual",
                                             "readout_change", "dt", "nu_mps", "ramp_time")}
         out["force_evaluations"] = self.steps if self.force_evaluations is None else self.force_evaluations
         out["iterations"] = self.steps if self.iterations is None else self.iterations
@@ -74,7 +74,8 @@ def transit_time(model: ParticleModel) -> float:
 LIMIT_SAFETY = 0.9
 
 
-def choose_time_step(model: ParticleModel, nu_mps: float, dt: float | None, courant: float) -> float:
+def choose_time_step(model: ParticleModel, nu_mps: float, dt: float | None, courant: float,
+                     with_limit: bool = False):
     """The requested ``dt``, refused if above the estimated stability limit; by default
     ``courant l0/c``, lowered to ``LIMIT_SAFETY`` x the limit where viscosity demands it."""
     limit = critical_time_step(model, nu_mps)
@@ -83,7 +84,7 @@ def choose_time_step(model: ParticleModel, nu_mps: float, dt: float | None, cour
     if not dt < limit:
         raise InputError("dt", f"time step {dt:.4g} s is above the estimated stability limit "
                                f"{limit:.4g} s (re = {model.re_factor:g} l0, nu_mps = {nu_mps:g} m^2/s)")
-    return dt
+    return (dt, limit) if with_limit else dt
 
 
 def solve_dynamic(model: ParticleModel, monitor: Monitor, method: str = "dr", nu_mps: float = 10.0,
@@ -98,13 +99,13 @@ def solve_dynamic(model: ParticleModel, monitor: Monitor, method: str = "dr", nu
         raise InputError("loads", "the model carries no load")
     if monitor.idx.size == 0:
         raise InputError("monitor", "the convergence read-out selects no particles")
-    dt = choose_time_step(model, nu_mps, dt, courant)
+    dt, limit = choose_time_step(model, nu_mps, dt, courant, with_limit=True)
     if method == "dr":
         ramp_time = 0.0
     elif ramp_time is None:
         ramp_time = DEFAULT_RAMP_TRANSITS * transit_time(model)
     window = window or max(100, int(math.ceil(2 * transit_time(model) / dt)))
-    stepper = Stepper(model, dt, nu_mps=nu_mps, ramp_time=ramp_time, monitor=monitor)
+    stepper = Stepper(model, dt, nu_mps=nu_mps, ramp_time=ramp_time, monitor=monitor, dt_limit=limit)
     ramp_steps = int(math.ceil(ramp_time / dt))
     chunks, energies = [], []
     change = residual = math.inf
@@ -141,6 +142,16 @@ def solve_dynamic(model: ParticleModel, monitor: Monitor, method: str = "dr", nu
 
 # --- one interface for every static solver -------------------------------------------------
 
+def check_inversion(model: ParticleModel, u: np.ndarray, method: str):
+    """DivergenceError if the answer ``u`` of ``method`` has a particle with det F <= 0."""
+    J = np.linalg.det(displacement_gradients(model, u) + np.eye(3))
+    if not J.min() > 0.0:  # also catches NaN
+        i = int(np.nanargmin(J)) if np.isfinite(J).any() else 0
+        raise DivergenceError(f"{method}: the answer has an inverted particle {i} at X0 = {model.X0[i]} "
+                              f"(det F = {J[i]:.3g}): the load is too large for the body",
+                              stats={"det_F_min": float(J[i])})
+
+
 STATIC_METHODS = ("dr", "dli", "kd", "adr", "nk")
 
 
@@ -173,7 +184,15 @@ def solve_static(model: ParticleModel, monitor: Monitor, method: str = "nk", **o
                             out["wall_time"], out["residual"], math.nan, math.nan, 0.0, 0.0,
                             out["history"], [], out["force_evaluations"], out["iterations"], out["info"])
     from .adaptive_dr import MODE_ADR, MODE_KINETIC, pseudo_dynamic
-    out = pseudo_dynamic(model, monitor, MODE_ADR if method == "adr" else MODE_KINETIC, **options)
+    try:
+        out = pseudo_dynamic(model, monitor, MODE_ADR if method == "adr" else MODE_KINETIC, **options)
+    except NotConvergedError as e:
+        if e.stats and not math.isfinite(e.stats.get("residual", 0.0)):
+            raise DivergenceError(f"{method}: the state became non-finite ({e}); the load is too large for "
+                                  "the body (particle inversion) or the pseudo-time step is unstable",
+                                  stats=e.stats) from e
+        raise
+    check_inversion(model, out["u"], method)
     return StaticResult(method, out["u"], out["readout"], out["steps"], 0.0, out["wall_time"],
                         out["residual"], out["readout_change"], out["dt"], 0.0, 0.0, out["history"],
                         [], out["force_evaluations"], out["steps"], out["info"])

@@ -10,7 +10,9 @@ import time
 from .executor import run_cases
 from .report import write_index
 
-STUDIES = ["table1_axial", "table2_shear", "table3_spacing", "fig3_viscosity", "radius_sweep", "mises_fields", "error_vs_time"]
+STUDIES = ["table1_axial", "table2_shear", "table3_spacing", "fig3_viscosity", "radius_sweep", "mises_fields", "error_vs_time",
+           "fig5_large_deformation", "stability_timestep", "stability_modes", "stability_incompressible",
+           "stability_extreme", "stability_viscosity"]
 
 
 def parser(description: str) -> argparse.ArgumentParser:

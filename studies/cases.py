@@ -22,7 +22,7 @@ import time
 ROOT = pathlib.Path(__file__).resolve().parent.parent
 CACHE = pathlib.Path(os.environ.get("HMPS_VV_CACHE", ROOT / "reports" / "cache"))
 _VERSIONED = ["hmps", "fem_reference", "studies/scene.py", "studies/scenes.py", "studies/run_hmps.py",
-              "studies/run_fem.py", "studies/tasks.py"]
+              "studies/run_fem.py", "studies/tasks.py", "studies/tasks_stability.py"]
 
 
 def code_version() -> str:

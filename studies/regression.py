@@ -11,7 +11,7 @@ Tolerances: HMPS ratios 5e-4 relative (the static solvers stop at a residual of 
 and a read-out change of 1e-6; 5e-4 leaves room for round-off of other machines and
 BLAS builds, and is still far below any physical effect studied); FEM ratios 1e-4
 (direct solves); observed orders 0.02 absolute; step counts 5 % (they depend on where
-in a window the criterion is met).
+in a window the criterion is met); outcomes (result / clear error) and mode counts exactly.
 """
 import argparse
 import importlib
@@ -64,7 +64,50 @@ def radius_sweep(df):
     return {f"{r.scene} re={r['re/l0']:g} hmps/FEM": _rel(r["hmps/FEM"], HMPS_RTOL) for _, r in df.iterrows()}
 
 
-EXTRACTORS = {f.__name__: f for f in (table1_axial, table2_shear, table3_spacing, fig3_viscosity, radius_sweep)}
+def fig5_large_deformation(df):
+    out = {}
+    for _, r in df.iterrows():
+        out[f"{r.scene} l0={r.l0_mm:g}mm hmps/FEM"] = _rel(r.hmps_over_fem, HMPS_RTOL)
+        out[f"{r.scene} l0={r.l0_mm:g}mm FEM SVK/linear"] = _rel(r.svk_over_linear, FEM_RTOL)
+    return out
+
+
+def stability_timestep(df):
+    # the bisection brackets the limit to 0.1 %: its lower end may move by one bracket
+    return {f"re={r['re/l0']:g} nu={r.nu:g} measured/estimate": {"value": float(r["measured/estimate"]), "atol": 2e-3}
+            for _, r in df.iterrows()}
+
+
+def stability_modes(df):
+    out = {}
+    for _, r in df.iterrows():
+        out[f"E_a/E={r['E_a/E']:g} free near-zero modes"] = {"value": float(r.free_near_zero), "atol": 0}
+        for c in (c for c in df.columns if c.endswith("tip/FEM")):
+            out[f"E_a/E={r['E_a/E']:g} {c}"] = _rel(r[c], HMPS_RTOL)
+    return out
+
+
+def stability_incompressible(df):
+    out = {}
+    for _, r in df.iterrows():
+        out[f"{r.scene} nu={r.nu:g} hmps/SRI"] = _rel(r["hmps/fem_sri"], HMPS_RTOL)
+        out[f"{r.scene} nu={r.nu:g} hex2 full/SRI"] = _rel(r["hex2_full/sri"], FEM_RTOL)
+    return out
+
+
+def stability_extreme(df):
+    return {f"{r.case} {r.method} gives a result": {"value": float(r.outcome == "result"), "atol": 0}
+            for _, r in df.iterrows()}
+
+
+def stability_viscosity(df):
+    return {f"nu={r.nu_mps:g} converged": {"value": float(r.outcome == "converged"), "atol": 0}
+            for _, r in df.iterrows()}
+
+
+EXTRACTORS = {f.__name__: f for f in (table1_axial, table2_shear, table3_spacing, fig3_viscosity, radius_sweep,
+                                      fig5_large_deformation, stability_timestep, stability_modes,
+                                      stability_incompressible, stability_extreme, stability_viscosity)}
 
 
 def quantities(study: str, records) -> dict:

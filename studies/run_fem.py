@@ -72,15 +72,24 @@ def reference(scene: Scene, h: float, refinements=(1, 2, 3), element: str = REFE
     """
     runs = [solve(scene, h, element, r) for r in refinements]
     hs = [h / r for r in refinements]
+    out = extrapolate(scene, hs, [v for v, _ in runs])
+    out["_stats"] = {"n_dof": [s["n_dof"] for _, s in runs], "wall_time": [s["wall_time"] for _, s in runs],
+                     "element": element, "h": hs}
+    return out
+
+
+def extrapolate(scene: Scene, hs, runs) -> dict:
+    """``{name: {"value", "gci", "order", "fine"}}`` from the read-outs ``runs`` on meshes ``hs``:
+    Richardson over three or more meshes; the finest value and the last change otherwise."""
     out = {}
     for name in scene.readouts:
-        vals = [v[name] for v, _ in runs]
+        vals = [v[name] for v in runs]
         try:
+            if len(vals) < 3:
+                raise InputError("refinements", "Richardson needs three meshes")
             fit = fem.richardson(hs, vals)
             out[name] = {"value": fit.value, "gci": fit.gci_fine, "order": fit.order, "fine": vals[-1]}
         except (InputError, NotConvergedError):  # exact on every mesh (e.g. a resultant stress): no order
-            out[name] = {"value": vals[-1], "gci": abs(vals[-1] - vals[-2]) / abs(vals[-1]),
-                         "order": float("nan"), "fine": vals[-1]}
-    out["_stats"] = {"n_dof": [s["n_dof"] for _, s in runs], "wall_time": [s["wall_time"] for _, s in runs],
-                     "element": element, "h": hs}
+            change = abs(vals[-1] - vals[-2]) / abs(vals[-1]) if len(vals) > 1 else float("nan")
+            out[name] = {"value": vals[-1], "gci": change, "order": float("nan"), "fine": vals[-1]}
     return out

@@ -4,6 +4,7 @@ Each docstring states the claim the case checks and its reference; the defaults 
 the paper's where it gives them and a documented choice where it does not.
 """
 import math
+from dataclasses import replace
 
 from hmps.errors import InputError
 from hmps.lattice import Region, slab
@@ -81,7 +82,7 @@ def shear_block(l0: float = 1e-3, size: float = 0.02, force: float = 2000.0, cla
 
 
 def cantilever(l0: float = 1e-3, length: float = 0.16, depth: float = 0.02, force: float = 5e-3,
-               clamp_layers: int = 4, material: Material = STEEL) -> Scene:
+               clamp_layers: int = 4, material: Material = STEEL, nonlinear: bool = False) -> Scene:
     """Cantilever under a tip load (paper Fig. 4, Table 3, Fig. 3).
 
     Claim: the tip deflection of a clamped beam of square section; the paper compares it
@@ -96,6 +97,7 @@ def cantilever(l0: float = 1e-3, length: float = 0.16, depth: float = 0.02, forc
     1.42 is HMPS's own softness, which is what this harness measures.
     Read-out: ``tip`` = mean u_z of the last layer, sign flipped (downward positive).
     Theory: Euler–Bernoulli and Timoshenko (shear coefficient 5/6) with L = ``length``.
+    ``nonlinear=True`` makes the FEM reference geometrically nonlinear (SVK; HMPS always is).
     Reference: Table 3 of the seed paper.
     """
     n = round(length / l0) + clamp_layers
@@ -108,7 +110,35 @@ def cantilever(l0: float = 1e-3, length: float = 0.16, depth: float = 0.02, forc
         supports=(Support(layer(0, 0, l0, clamp_layers), "xyz"),), loads=(Load(tip, (0.0, 0.0, -force)),),
         readouts={"tip": Readout(tip, "z", scale=-1.0)},
         theory={"tip": eb, "tip_timoshenko": eb + force * length / (5 / 6 * material.mu * A)},
-        claim="tip deflection of a clamped beam under a tip load", monitor="tip")
+        claim="tip deflection of a clamped beam under a tip load", monitor="tip", nonlinear=nonlinear)
+
+
+def elastica_cantilever(l0: float = 4e-3, length: float = 0.16, depth: float = 0.02, alpha: float = 2.0,
+                        clamp_layers: int = 4, material: Material = STEEL) -> Scene:
+    """Cantilever under a tip load of large rotation, against the elastica (large-deformation issue).
+
+    Claim: the tip deflection ``v`` and the tip's axial shortening ``u`` of the cantilever of
+    :func:`cantilever` under the dead tip load ``P = alpha E I / L^2`` follow the inextensible
+    elastica, ``v/L`` and ``u/L`` as functions of ``alpha`` alone (0.4935 and 0.1606 at
+    alpha = 2: tip rotation 45 deg).  The 3-D beam adds shear, Poisson and finite-strain
+    effects the elastica ignores (its peak bending strain at alpha = 2 is about 10 %, where
+    SVK is a few per cent softer in compression than linear), so the tight reference is the
+    SVK FEM of the same scene and the elastica a check that needs no FEM.
+    Read-outs: ``tip`` = -u_z and ``shortening`` = -u_x of the last layer.
+    Reference: Bisshopp & Drucker (1945), Mattiasson (1981);
+    :func:`fem_reference.closed_form.elastica_cantilever`.
+    """
+    from fem_reference.closed_form import elastica_cantilever as elastica
+
+    I = depth ** 4 / 12
+    force = alpha * material.E * I / length ** 2
+    base = cantilever(l0, length, depth, force, clamp_layers, material, nonlinear=True)
+    v, u, _ = elastica(alpha)
+    tip = base.readouts["tip"].region
+    return replace(
+        base, name="elastica", readouts={"tip": base.readouts["tip"], "shortening": Readout(tip, "x", scale=-1.0)},
+        theory={"tip": v * length, "shortening": u * length, "tip_linear": base.theory["tip"]},
+        claim="tip deflection and shortening of a cantilever at large rotation (elastica)")
 
 
 def midspan_beam(l0: float = 1e-3, span: float = 0.16, depth: float = 0.02, force: float = 210e3,
@@ -123,9 +153,18 @@ def midspan_beam(l0: float = 1e-3, span: float = 0.16, depth: float = 0.02, forc
     layers at mid-span.  ``supports``:
     ``"fixed-fixed"`` (paper: P = 210 kN) holds both end slabs in x, y, z;
     ``"pin-pin"`` (paper's simply supported beam, P = 420 kN, axially held) holds, at each
-    end, the particle row along y at mid-depth of the layer next to the span in x, y, z
-    (a line support, free to rotate; the rest of the end slab is free);
+    end, the line along y through the particle centres of the layer next to the span at
+    (or just above) mid-depth, in x, y, z: a line hinge, free to rotate; the rest of the end
+    slab is free.  FEM holds the nodes on the same line.  A line support is singular in
+    3-D (the local indentation grows like log(1/h)), but here its share of the deflection
+    is ~1e-3 per halving of h (line force 1e7 N/m over pi E); any support of finite size
+    instead acts as a near-clamp at the ~14 deg end rotations of this load.
     ``"pin-roller"`` is the same with the second line free in x (axially free).
+    The pin lines are ``span + l0`` apart (the linear theory uses that length).  They lie
+    at mid-depth when the depth holds an odd number of particle rows (l0 = 4 mm) and l0/2
+    above it otherwise (1 mm at l0 = 2 mm, 0.5 mm at 1 mm): with the membrane force of the
+    axially held beam this eccentricity moves the pin-pin deflection by a few per cent, so
+    each spacing is compared with the FEM of its own scene, not with the other spacings.
     Read-out: ``mid`` = mean u_z of the loaded layers, sign flipped (downward positive).
     Reference: Fig. 5 of the seed paper (no numbers given); SVK FEM of the same problem.
     """
@@ -137,16 +176,20 @@ def midspan_beam(l0: float = 1e-3, span: float = 0.16, depth: float = 0.02, forc
         held = (Support(layer(0, 0, l0, support_layers), "xyz"),
                 Support(layer(0, n - support_layers, l0, support_layers), "xyz"))
     else:
-        zc = (round(depth / l0) // 2) * l0  # the particle row at (or just above) mid-depth
+        zc = (round(depth / l0) // 2 + 0.5) * l0  # the particle row at (or just above) mid-depth
 
         def pin(index):
-            return Region((index * l0, -math.inf, zc), ((index + 1) * l0, math.inf, zc + l0))
+            xc = (index + 0.5) * l0
+            return Region((xc, -math.inf, zc), (xc, math.inf, zc))
 
         held = (Support(pin(support_layers - 1), "xyz"),
                 Support(pin(n - support_layers), "yz" if supports == "pin-roller" else "xyz"))
     loaded = layer(0, n // 2 - 1, l0, 2)
     I = depth ** 4 / 12
-    linear = force * span ** 3 / ((192 if supports == "fixed-fixed" else 48) * material.E * I)
+    if supports == "fixed-fixed":
+        linear = force * span ** 3 / (192 * material.E * I)
+    else:
+        linear = force * (span + l0) ** 3 / (48 * material.E * I)
     return Scene(
         name=f"beam_{supports}", size=(n * l0, depth, depth), l0=l0, material=material,
         supports=held, loads=(Load(loaded, (0.0, 0.0, -force)),),
@@ -155,5 +198,5 @@ def midspan_beam(l0: float = 1e-3, span: float = 0.16, depth: float = 0.02, forc
 
 
 SCENES = {"axial_bar": axial_bar, "shear_block": shear_block, "cantilever": cantilever,
-          "midspan_beam": midspan_beam}
+          "midspan_beam": midspan_beam, "elastica_cantilever": elastica_cantilever}
 """Scene factories by name (case parameters refer to scenes by these names)."""

@@ -3,6 +3,8 @@
 Scenes are named by their factory in :data:`studies.scenes.SCENES` so a case's
 parameters stay plain data (and its result file name can be derived from them).
 """
+import time
+
 import numpy as np
 
 from . import run_fem, run_hmps
@@ -10,16 +12,26 @@ from .scenes import SCENES
 
 
 def hmps_static(scene: str, scene_args: dict, method: str = "dr", re_factor: float = 2.1,
-                weight: str = "eq4", ea: float = 0.0, history_points: int = 0, **solver_options) -> dict:
+                weight: str = "eq4", ea: float = 0.0, history_points: int = 0, fields_vtu: str = "",
+                **solver_options) -> dict:
     """HMPS static solve of a scene: read-outs, theory, solver statistics, model size.
 
     ``history_points > 0`` keeps that many evenly spaced samples of the monitored
-    read-out against time (for the viscosity figure).
+    read-out against time (for the viscosity figure and the load path of the dynamic load
+    increment).  Newton-Krylov with load steps also returns the monitored read-out at every
+    load factor (``curve``: the load-deflection curve).  ``fields_vtu`` names a .vtu file
+    for the particle fields and adds the mid-plane slice (as :func:`hmps_fields`).
     """
     sc = SCENES[scene](**scene_args)
     values, result, model = run_hmps.solve(sc, method, re_factor, weight, ea, **solver_options)
     out = {"readouts": values, "theory": sc.theory, "stats": result.stats,
            "particles": model.n, "pairs_per_particle": model.pairs / model.n}
+    if method == "nk":
+        steps = result.info["load_steps"]
+        out["curve"] = {"load_factor": [(k + 1) / steps for k in range(steps)],
+                        "value": (sc.readouts[sc.monitor].scale * result.history).tolist()}
+    if fields_vtu:
+        out["slice"] = mid_slice(model, sc, result.u, fields_vtu)
     if history_points:
         k = np.unique(np.linspace(0, len(result.history) - 1, history_points).astype(int))
         out["history"] = {"t": ((k + 1) * result.dt).tolist(), "value": result.history[k].tolist()}
@@ -36,30 +48,62 @@ def fem_reference(scene: str, scene_args: dict, h: float, refinements=(1, 2, 3),
     return {"readouts": ref, "theory": sc.theory, "stats": stats}
 
 
-def hmps_fields(scene: str, scene_args: dict, vtu: str, method: str = "adr", re_factor: float = 2.1) -> dict:
+def fem_load_path(scene: str, scene_args: dict, h: float, refinements=(1, 2, 3), n_steps: int = 10,
+                  element: str = "hexs2") -> dict:
+    """SVK FEM of a nonlinear scene on meshes ``h / refinements``, ``n_steps`` load increments each.
+
+    Returns the full-load read-outs extrapolated over the meshes (``readouts``, as
+    :func:`fem_reference`), the monitored read-out at every load factor on each mesh
+    (``curves``), the linear FEM read-outs on the finest mesh (``linear``) and the cost.
+    """
+    sc = SCENES[scene](**scene_args)
+    runs, curves, stats = [], [], {"n_dof": [], "wall_time": [], "newton_iterations": [], "element": element}
+    for r in refinements:
+        t0 = time.perf_counter()
+        model = run_fem.build_model(sc, h, element, r)
+        res = run_fem.fem.solve_svk(model, n_steps=n_steps, record=lambda u, m=model: run_fem.read(m, sc, u))
+        runs.append(res.records[-1][1])
+        curves.append({"load_factor": [lam for lam, _ in res.records],
+                       "value": [v[sc.monitor] for _, v in res.records]})
+        stats["n_dof"].append(int(model.n_dof))
+        stats["wall_time"].append(time.perf_counter() - t0)
+        stats["newton_iterations"].append([s.iterations for s in res.steps])
+    linear = run_fem.read(model, sc, run_fem.fem.solve_linear(model).u)
+    stats["h"] = [h / r for r in refinements]
+    return {"readouts": run_fem.extrapolate(sc, stats["h"], runs), "curves": curves, "linear": linear,
+            "theory": sc.theory, "stats": stats}
+
+
+def hmps_fields(scene: str, scene_args: dict, vtu: str, method: str = "adr", re_factor: float = 2.1,
+                **solver_options) -> dict:
     """Solve a scene, write its particle fields to ``vtu`` and return the mid-plane y = Ly/2
     slice (x, z, displacement, von Mises) for plotting."""
+    sc = SCENES[scene](**scene_args)
+    values, result, model = run_hmps.solve(sc, method, re_factor, **solver_options)
+    return {"readouts": values, "stats": result.stats, "vtu": vtu, "slice": mid_slice(model, sc, result.u, vtu)}
+
+
+def mid_slice(model, sc, u, vtu: str) -> dict:
+    """Write the particle fields to ``vtu``; return the particles within l0/2 of the mid-plane
+    y = Ly/2 (x, z, displacement, von Mises) for plotting."""
     from hmps.fields import stresses, write_vtu
 
-    sc = SCENES[scene](**scene_args)
-    values, result, model = run_hmps.solve(sc, method, re_factor)
-    write_vtu(vtu, model, result.u)
-    vm = stresses(model, result.u)["von_mises"]
+    write_vtu(vtu, model, u)
+    vm = stresses(model, u)["von_mises"]
     ymid = 0.5 * sc.size[1]
     sl = np.flatnonzero(np.abs(model.X0[:, 1] - ymid) <= 0.5 * sc.l0 + 1e-12)
-    return {"readouts": values, "stats": result.stats, "vtu": vtu,
-            "slice": {"x": model.X0[sl, 0].tolist(), "z": model.X0[sl, 2].tolist(),
-                      "u": result.u[sl].tolist(), "von_mises": vm[sl].tolist()}}
+    return {"x": model.X0[sl, 0].tolist(), "z": model.X0[sl, 2].tolist(),
+            "u": u[sl].tolist(), "von_mises": vm[sl].tolist()}
 
 
 def fem_fields(scene: str, scene_args: dict, h: float, points: list, refine: int = 1,
-               element: str = run_fem.REFERENCE_ELEMENT) -> dict:
+               element: str = run_fem.REFERENCE_ELEMENT, n_steps: int = 5) -> dict:
     """FEM displacement and (cell-averaged) von Mises stress at ``points`` of a scene."""
     from fem_reference.stress import cell_average, quadrature_stresses
 
     sc = SCENES[scene](**scene_args)
     model = run_fem.build_model(sc, h, element, refine)
-    u = (run_fem.fem.solve_svk(model) if sc.nonlinear else run_fem.fem.solve_linear(model)).u
+    u = (run_fem.fem.solve_svk(model, n_steps=n_steps) if sc.nonlinear else run_fem.fem.solve_linear(model)).u
     pts = np.asarray(points, dtype=float)
     kin = "green" if sc.nonlinear else "linear"
     vm = cell_average(model, quadrature_stresses(model, u, kin)["von_mises"])

@@ -7,7 +7,7 @@ from studies import run_fem, run_hmps
 from studies.scenes import SCENES, midspan_beam
 
 COARSE = {"axial_bar": {"l0": 5e-3}, "shear_block": {"l0": 5e-3}, "cantilever": {"l0": 4e-3, "length": 0.04},
-          "midspan_beam": {"l0": 4e-3, "span": 0.04}}
+          "midspan_beam": {"l0": 4e-3, "span": 0.04}, "elastica_cantilever": {"l0": 4e-3, "length": 0.04}}
 
 
 @pytest.mark.parametrize("name", sorted(SCENES))
@@ -32,3 +32,14 @@ def test_line_supports_hold_one_particle_row(supports):
 def test_unknown_support_kind():
     with pytest.raises(InputError, match="^supports"):
         midspan_beam(supports="hinged")
+
+
+def test_fem_pin_supports_are_the_same_lines():
+    """FEM holds exactly the nodes on the particle rows' centre lines (a line hinge)."""
+    scene = midspan_beam(l0=4e-3, span=0.04, supports="pin-pin")
+    fem = run_fem.build_model(scene, h=scene.l0, element="hexs2")
+    nodes = np.unique(fem.fixed // 3)
+    xyz = fem.basis.doflocs[:, nodes]
+    lines = [(s.region.lo[0], s.region.lo[2]) for s in scene.supports]
+    on_line = [np.isclose(xyz[0], x) & np.isclose(xyz[2], z) for x, z in lines]
+    assert np.logical_or(*on_line).all() and all(m.sum() >= 3 for m in on_line)
