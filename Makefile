@@ -27,6 +27,7 @@ bench: install
 	$(PYTHON) -m benchmarks.step_throughput
 	$(PYTHON) -m benchmarks.fem_reference_bench
 	$(PYTHON) -m benchmarks.static_solvers
+	$(PYTHON) -m benchmarks.svk_assembly
 
 clean:
 	rm -rf $(VENV) build *.egg-info .pytest_cache

@@ -214,12 +214,17 @@ def report(records, quick: bool):
                + f" (l0 = {finest.l0_mm.min():g} mm); SVK/linear FEM = "
                + ", ".join(f"{k} {finest.loc[k, 'svk_over_linear']:.3f}" for k in CASES)
                + "; the dynamic load increment ends within "
-               + f"{(dli.dli_over_nk - 1).abs().max():.1e} of Newton–Krylov.")
+               + f"{(dli.dli_over_nk - 1).abs().max():.1e} of Newton–Krylov; FEM GCI up to "
+               + ", ".join(f"{k} {df[df.scene == k].fem_gci.max():.2%}" for k in CASES) + ".")
     outs = [write_table(df, STUDY, reading, quick,
                         "HMPS: Newton–Krylov with load steps (residual 1e-6 relative to the load; 1e-4 at 1 mm). "
                         f"FEM: SVK {FEM_ELEMENT}, Newton with {LOAD_LEVELS} load steps, Richardson over h = "
                         "10/r mm. pin-pin = both pin lines held in x, y, z (axially held); pin-roller = second line "
-                        "free in x. fixed-fixed: 4 particle layers clamped behind each end of the span."),
+                        "free in x. fixed-fixed: 4 particle layers clamped behind each end of the span. "
+                        "The pin-pin beam carries its membrane force through a line hinge, whose local "
+                        "compliance is singular (log of the mesh size): its FEM is the least converged and its "
+                        "HMPS/FEM is not a convergence sequence (the pin line also sits 0, 1, 0.5 mm above "
+                        "mid-depth at l0 = 4, 2, 1 mm)."),
             write_table(dli, STUDY + "_dli", "Dynamic load increment (l0 = 4 mm, ramp over 200 transit times) "
                         f"against Newton–Krylov: final ratio within {(dli.dli_over_nk - 1).abs().max():.1e}, the ramp "
                         f"path within {dli.max_path_deviation.max():.1%} of the static curve.", quick),

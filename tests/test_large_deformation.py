@@ -11,7 +11,9 @@ Claims (tolerances from the measurements quoted, at l0 = 4 mm, re = 2.1 l0; FEM 
 * SVK FEM is within 3 % of the elastica (measured 0.979: shear and finite strain of a stubby
   3-D beam at ~10 % peak strain);
 * membrane action: the axially held (pin-pin) beam deflects 0.655x the axially free
-  (pin-roller) one under 420 kN in HMPS and 0.659x in SVK FEM (asserted within 2 %).
+  (pin-roller) one under 420 kN in HMPS, 0.659x in SVK FEM at h = 10 mm and 0.683x in the
+  FEM extrapolated over h = 10, 5, 3.3 mm (whose GCI is 3 %: the membrane force runs
+  through a line hinge, singular); asserted within 5 % of the h = 10 mm FEM.
 """
 import numpy as np
 import pytest
@@ -89,5 +91,5 @@ def test_membrane_stiffening_hmps_matches_svk_fem():
                 mid[supports] = run_fem.read(model, sc, fem.solve_svk(model, n_steps=LOAD_STEPS).u)["mid"]
         ratio[solver] = mid["pin-pin"] / mid["pin-roller"]
     assert ratio["fem"] < 0.75  # the held beam is much stiffer: membrane action
-    assert ratio["hmps"] / ratio["fem"] == pytest.approx(1.0, abs=0.02)
+    assert ratio["hmps"] / ratio["fem"] == pytest.approx(1.0, abs=0.05)
     assert np.isfinite(list(ratio.values())).all()
