@@ -319,12 +319,13 @@ def newton_krylov(model, monitor, load_steps: int = 1, tol_res: float = 1e-8,
             try:
                 du, k = solve(A, r, rtol)
             except NotConvergedError as e:
+                jmin = min_det_f(model, u)
                 raise NotConvergedError(
                     f"Newton at load factor {lam:g}, iteration {it}: {e}; smallest det F of the iterate "
-                    f"{min_det_f(model, u):.3g} (an indefinite tangent: the load passes a limit point of "
+                    f"{jmin:.3g} (an indefinite tangent: the load passes a limit point of "
                     "the SVK law, e.g. crushing, or inverts the body)",
                     stats={"newton_iterations": newton_its, "residual": res, "load_factor": lam,
-                           "det_F_min": min_det_f(model, u)}) from e
+                           "det_F_min": jmin}) from e
             products += A.products
             krylov_its.append(k)
             slope = -float(r @ du)  # d pi / d alpha at alpha = 0 (< 0 for an SPD tangent)
@@ -347,8 +348,9 @@ def newton_krylov(model, monitor, load_steps: int = 1, tol_res: float = 1e-8,
         u_last = u_conv
         history.append(evaluate(monitor, u.reshape(n, 3)))
     U = u.reshape(n, 3)
-    if min_det_f(model, u) <= 0:
-        raise NotConvergedError(f"equilibrium found has an inverted particle (det F = {min_det_f(model, u):.3g})",
+    jmin = min_det_f(model, u)
+    if jmin <= 0:
+        raise NotConvergedError(f"equilibrium found has an inverted particle (det F = {jmin:.3g})",
                                 stats={"residual": res})
     return dict(u=U, readout=evaluate(monitor, U), iterations=newton_its,
                 force_evaluations=force_evals + products + setup_products, residual=res,

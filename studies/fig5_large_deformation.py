@@ -26,7 +26,7 @@ from .cases import Case
 from .report import out_dir, save_figure, write_table
 from .scenes import SCENES
 from .table1_axial import RE_FACTOR
-from .tasks import fem_fields, fem_load_path, hmps_static
+from .tasks import fem_fields, fem_load_path, hmps_static, in_mid_plane
 
 STUDY = "fig5_large_deformation"
 CASES = {"fixed-fixed": ("midspan_beam", {"supports": "fixed-fixed", "force": 210e3}),
@@ -58,7 +58,7 @@ def mid_slice_points(scene: str, args: dict) -> list:
     """Reference positions of the particles within l0/2 of the mid-plane y (as tasks.mid_slice)."""
     sc = SCENES[scene](**args)
     X, _ = box_lattice(sc.size, sc.l0)
-    return X[np.abs(X[:, 1] - 0.5 * sc.size[1]) <= 0.5 * sc.l0 + 1e-12].tolist()
+    return X[in_mid_plane(X, sc)].tolist()
 
 
 def dli_ramp(scene: str, args: dict) -> float:
@@ -131,6 +131,14 @@ def summarize(records) -> pd.DataFrame:
     return pd.DataFrame(rows).sort_values(["scene", "l0_mm"], ascending=[True, False])
 
 
+def dli_path(rec, scene: str):
+    """(load factor, monitored read-out) along the ramp of a dynamic-load-increment record."""
+    h = rec["result"]["history"]
+    sc = SCENES[scene]()
+    lam = np.minimum(np.array(h["t"]) / rec["params"]["ramp_time"], 1.0)
+    return lam, sc.readouts[sc.monitor].scale * np.array(h["value"])
+
+
 def dli_summary(records) -> pd.DataFrame:
     """The dynamic load increment at 4 mm against Newton–Krylov on the same model."""
     rows = []
@@ -138,14 +146,12 @@ def dli_summary(records) -> pd.DataFrame:
         monitor = SCENES[scene]().monitor
         dli = _find(records, "hmps_static", key, method="dli")
         nk = _find(records, "hmps_static", key, method="nk", l0=4e-3)
-        path = dli["result"]["history"]
-        lam = np.minimum(np.array(path["t"]) / dli["params"]["ramp_time"], 1.0)
+        lam, path = dli_path(dli, scene)
         nk_curve = nk["result"]["curve"]
         on_path = np.interp(lam, [0.0] + nk_curve["load_factor"], [0.0] + nk_curve["value"])
-        scale = SCENES[scene]().readouts[monitor].scale
         rows.append({"scene": key, "dli_m": dli["result"]["readouts"][monitor], "nk_m": nk["result"]["readouts"][monitor],
                      "dli_over_nk": dli["result"]["readouts"][monitor] / nk["result"]["readouts"][monitor],
-                     "max_path_deviation": float(np.max(np.abs(scale * np.array(path["value"]) - on_path))
+                     "max_path_deviation": float(np.max(np.abs(path - on_path))
                                                  / abs(nk["result"]["readouts"][monitor])),
                      "dli_steps": dli["result"]["stats"]["steps"], "dli_wall_s": dli["wall_time"],
                      "nk_wall_s": nk["wall_time"]})
@@ -163,10 +169,8 @@ def plot_curves(records, key, quick):
             c = rec["result"]["curve"]
             ax.plot([0] + c["value"], [0] + c["load_factor"], "o-", ms=4,
                     label=f"HMPS Newton–Krylov, l0 = {rec['params']['scene_args']['l0'] * 1e3:g} mm")
-    dli = _find(records, "hmps_static", key, method="dli")
-    h = dli["result"]["history"]
-    lam = np.minimum(np.array(h["t"]) / dli["params"]["ramp_time"], 1.0)
-    ax.plot(sc.readouts[monitor].scale * np.array(h["value"]), lam, "-", lw=1, color="0.5",
+    lam, path = dli_path(_find(records, "hmps_static", key, method="dli"), scene)
+    ax.plot(path, lam, "-", lw=1, color="0.5",
             label="HMPS dynamic load increment path, 4 mm")
     l0c = setting(quick)["curve_l0"]
     fem = _find(records, "fem_load_path", key, l0=l0c)["result"]
@@ -176,7 +180,8 @@ def plot_curves(records, key, quick):
     ax.plot([0, fem["linear"][monitor]], [0, 1], "k--", label="linear FEM")
     if key == "elastica":
         alphas = np.linspace(0.1, 1.0, LOAD_LEVELS) * extra["alpha"]
-        ax.plot([0] + [elastica_cantilever(a)[0] * 0.16 for a in alphas], np.linspace(0, 1, LOAD_LEVELS + 1), "r:",
+        length = sc.theory["tip"] / elastica_cantilever(extra["alpha"])[0]
+        ax.plot([0] + [elastica_cantilever(a)[0] * length for a in alphas], np.linspace(0, 1, LOAD_LEVELS + 1), "r:",
                 lw=2, label="elastica (Mattiasson)")
     full = float(np.abs(sc.loads[0].force).sum())
     ax.set(xlabel=f"{'tip' if key == 'elastica' else 'mid-span'} deflection [m]", ylabel="load factor P / P_full",

@@ -83,6 +83,11 @@ def hmps_fields(scene: str, scene_args: dict, vtu: str, method: str = "adr", re_
     return {"readouts": values, "stats": result.stats, "vtu": vtu, "slice": mid_slice(model, sc, result.u, vtu)}
 
 
+def in_mid_plane(X, sc) -> np.ndarray:
+    """Mask of the particle centres ``X`` within l0/2 of the scene's mid-plane y = Ly/2."""
+    return np.abs(X[:, 1] - 0.5 * sc.size[1]) <= 0.5 * sc.l0 + 1e-12
+
+
 def mid_slice(model, sc, u, vtu: str) -> dict:
     """Write the particle fields to ``vtu``; return the particles within l0/2 of the mid-plane
     y = Ly/2 (x, z, displacement, von Mises) for plotting."""
@@ -90,8 +95,7 @@ def mid_slice(model, sc, u, vtu: str) -> dict:
 
     write_vtu(vtu, model, u)
     vm = stresses(model, u)["von_mises"]
-    ymid = 0.5 * sc.size[1]
-    sl = np.flatnonzero(np.abs(model.X0[:, 1] - ymid) <= 0.5 * sc.l0 + 1e-12)
+    sl = np.flatnonzero(in_mid_plane(model.X0, sc))
     return {"x": model.X0[sl, 0].tolist(), "z": model.X0[sl, 2].tolist(),
             "u": u[sl].tolist(), "von_mises": vm[sl].tolist()}
 

@@ -5,14 +5,13 @@ import math
 import numpy as np
 import pytest
 
-from hmps import DivergenceError, Material, ParticleModel, slab
+from hmps import DivergenceError
 from hmps.stability import critical_time_step, measured_time_step_limit, run_from_noise
+from studies import tasks_stability
 
 
 def clamped_block(re_factor=2.1, nu=0.3):
-    model = ParticleModel.box((7e-3, 6e-3, 6e-3), 1e-3, re_factor, Material(nu=nu))
-    model.fix(slab(0, 0, 1e-3))
-    return model
+    return tasks_stability.clamped_block((7, 6, 6), 1e-3, re_factor, nu)
 
 
 @pytest.mark.parametrize("nu", [0.3, 0.49])
