@@ -2,7 +2,7 @@
 VENV   ?= .venv
 PYTHON := $(VENV)/bin/python
 
-.PHONY: install test test-slow studies-quick studies bench clean
+.PHONY: install test test-regression test-slow studies-quick studies bench clean
 
 $(PYTHON):
 	python3 -m venv $(VENV)
@@ -14,14 +14,17 @@ install: $(PYTHON)
 test: install
 	$(PYTHON) -m pytest
 
+test-regression: install
+	$(PYTHON) -m pytest -m "regression and not slow"
+
 test-slow: install
 	$(PYTHON) -m pytest -m slow
 
 studies-quick: install
-	$(PYTHON) -m studies --quick
+	$(PYTHON) -m studies run --quick
 
 studies: install
-	$(PYTHON) -m studies
+	$(PYTHON) -m studies run
 
 bench: install
 	$(PYTHON) -m benchmarks.step_throughput

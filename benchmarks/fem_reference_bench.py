@@ -26,10 +26,12 @@ from pathlib import Path
 
 import numpy as np
 
-from fem_reference import (Load, Region, Support, build_model, euler_bernoulli_cantilever,
-                           mesh_convergence, region_average, solve_linear, solve_svk,
-                           timoshenko_cantilever, fixed_fixed_midspan)
-from hmps.material import STEEL
+from continuum.closed_form import euler_bernoulli_cantilever, fixed_fixed_midspan, timoshenko_cantilever
+from continuum.convergence import mesh_convergence
+from continuum.material import STEEL
+from continuum.regions import Region
+from continuum.scene import Load, Support
+from fem_reference import build_model, region_mean, solve_linear, solve_svk
 
 INF = np.inf
 L, B, H = 0.16, 0.02, 0.02
@@ -58,7 +60,7 @@ def linear_run(supports, loads, readout, element):
     def run(refine):
         model = build_model((L, B, H), H, element, supports, loads, STEEL, readouts=[readout], refine=refine)
         res = solve_linear(model)
-        return -region_average(model, res.u, readout, 2), model.n_dof
+        return -region_mean(model, res.u, readout, 2), model.n_dof
     return run
 
 
@@ -103,7 +105,7 @@ def fixed_fixed_study(quick):
                                     "residuals": s.residuals} for s in res.steps])
             else:
                 res = solve_linear(model)
-            return -region_average(model, res.u, mid, 2), model.n_dof
+            return -region_mean(model, res.u, mid, 2), model.n_dof
         return run
 
     out = {"element": "hexs2", "h0": h0, "elements_through_depth": [round(H / h0) * r for r in levels]}

@@ -37,11 +37,11 @@ L, B, P = 0.16, 0.02, 100.0
 
 def cantilever(l0):
     from hmps import ParticleModel, slab
-    from hmps.readout import region_average
+    from hmps.analysis.readout import region_monitor
     m = ParticleModel.box((L, B, B), l0, 2.1)
     m.fix(slab(0, 0, 4 * l0))
     m.add_force(slab(0, L - l0, L), (0.0, 0.0, -P))
-    return m, region_average(m, slab(0, L - l0, L), "z")
+    return m, region_monitor(m, slab(0, L - l0, L), "z")
 
 
 def steps_into_band(history, ref, tol=1e-4):
@@ -95,24 +95,24 @@ def _ref_path(l0):
 
 def first_mode_decay_rate(model, nu_mps, phi):
     """Viscous decay rate g1 [1/s] of the mode shape ``phi`` (amplitude ~ exp(-g1 t))."""
-    from hmps import kernels
+    from hmps.kernels import passes
     n = model.n
-    phys = model.physics(nu_mps)._replace(stab=0.0)
+    phys = model.physics(nu_mps, ea=0.0)
     zero = np.zeros((n, 3, 3))
     out = np.empty((n, 3))
     free = model.loads(0.0)._replace(fext=np.zeros((n, 3)))
     phi = phi * model.mask
-    kernels.force_pass(model.geometry, phys, free, 0.0, np.zeros((n, 3)), phi, zero, zero, out)
+    passes.force_pass(model.geometry, phys, free, 0.0, np.zeros((n, 3)), phi, zero, zero, out)
     return float(-(phi * out).sum() / (2 * model.material.rho * (phi * phi).sum()))
 
 
 def dr_baseline(model, tip, ref, nu_mps, measure_budget_s=0.0, cost_steps=None):
     """Viscous DR (step load): measured cost per step, the predicted steps into the 1e-4
     band, and, if ``predicted steps x cost <= measure_budget_s``, the measured ones."""
-    from hmps.integrator import Stepper
-    from hmps.newton_krylov import newton_krylov
-    from hmps.static import choose_time_step
-    from hmps.stability import DEFAULT_COURANT, cfl_time_step
+    from hmps.dynamics.integrator import Stepper
+    from hmps.dynamics.limit import DEFAULT_COURANT, cfl_time_step
+    from hmps.static.newton_krylov import newton_krylov
+    from hmps.static.relaxation import choose_time_step
     dt = choose_time_step(model, nu_mps, None, DEFAULT_COURANT)
     import os
     path = _ref_path(model.l0)
@@ -163,7 +163,7 @@ def main(sizes, nus, measure_dr_s=120.0, kd_max_n=10_000):
         ref = refrun.get("tip")
         results["runs"].append(refrun)
         print(refrun, flush=True)
-        names = ["nk:blockjacobi:1e-4", "nk:blockjacobi:1e-6", "nk:twolevel:1e-4", "nk:jacobi:1e-4"]
+        names = ["nk:blockjacobi:1e-4", "nk:blockjacobi:1e-6", "nk:twolevel:1e-4", "nk:l1jacobi:1e-4"]
         if l0 >= 4e-3:  # the AMG preconditioners cost ~50 ms a cycle at 24k DOFs: 4 mm only
             names += ["nk:fem:1e-4", "nk:tangent:1e-4"]
         if (0.16 / l0) * (0.02 / l0) ** 2 <= kd_max_n:

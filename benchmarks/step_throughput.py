@@ -8,7 +8,7 @@ Each variant is timed over enough steps to be stable, after a warm-up that compi
 * ``full``           the paper's step: + MPS viscosity (eq. 12)
 * ``full+stab``      + zero-energy-mode stabilization (E_a = 0.1 E)
 * ``full, 1 thread`` the full step on one thread (parallel scaling)
-* ``numpy``          the same full step in plain vectorized NumPy (hmps.numpy_step)
+* ``numpy``          the same full step in plain vectorized NumPy (tests/reference/numpy_step.py)
 
 plus the cost of one energy evaluation and one stress recovery (off the time loop).
 Ratios between variants are the robust figures on a noisy machine.
@@ -22,10 +22,10 @@ import numba
 import numpy as np
 
 from hmps import ParticleModel, slab
-from hmps.fields import stresses
-from hmps.integrator import Stepper
-from hmps.numpy_step import NumpyStep
-from hmps.stability import cfl_time_step
+from hmps.analysis.fields import stresses
+from hmps.dynamics.integrator import Stepper
+from hmps.dynamics.limit import cfl_time_step
+from tests.reference.numpy_step import NumpyStep
 
 from .report import peak_rss_mib, provenance, write_json
 

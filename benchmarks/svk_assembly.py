@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from fem_reference import assembly, solve_svk, svk
-from studies import run_fem
+from studies.adapters import run_fem
 from studies.scenes import midspan_beam
 
 from .report import peak_rss_mib, provenance, write_json

@@ -13,6 +13,8 @@ from __future__ import annotations
 import numpy as np
 import scipy.sparse as sp
 
+from continuum.material import green_lagrange, svk_pk2
+
 CHUNK_ENTRIES = 300_000
 """Element-matrix entries per chunk (about 2.4 MB of float64 per temporary): small enough
 to be reused from the allocator instead of freshly page-faulted (0.46 -> 0.28 s for the
@@ -68,10 +70,8 @@ def deformation_gradient(G: np.ndarray, ue: np.ndarray) -> np.ndarray:
 
 
 def svk_stress(F: np.ndarray, mu: float, lam: float) -> np.ndarray:
-    """Second Piola–Kirchhoff stress S = 2 mu E + lam tr(E) I of the SVK law (eq. 7)."""
-    E = 0.5 * (np.einsum("...ki,...kj->...ij", F, F) - np.eye(3))
-    tr = np.trace(E, axis1=-2, axis2=-1)
-    return 2.0 * mu * E + lam * tr[..., None, None] * np.eye(3)
+    """Second Piola–Kirchhoff stress of the SVK law (eq. 7) at deformation gradients F."""
+    return svk_pk2(green_lagrange(F - np.eye(3)), mu, lam)
 
 
 def svk_element_forces(G, dx, ue, mu, lam) -> np.ndarray:

@@ -24,7 +24,7 @@ from typing import NamedTuple
 import numpy as np
 from skfem import CellBasis, ElementHex1, ElementHex2, ElementHexS2
 
-from hmps.errors import InputError
+from continuum.errors import InputError
 
 
 class ElementSpec(NamedTuple):

@@ -16,11 +16,11 @@ from __future__ import annotations
 import numpy as np
 from skfem import CellBasis
 
-from hmps.errors import InputError
+from continuum.errors import InputError
 
 from .assembly import linear_element_matrices
 from .elements import element_spec, gradients
-from .linear import reduced_system, solve_reduced
+from .linear import prescribed, reduced_system, solve_reduced
 from .model import FemModel
 
 REDUCED_INTORDER = 3  # scikit-fem intorder 3 -> 2x2x2 Gauss points (see .elements)
@@ -39,8 +39,8 @@ def sri_stiffness(model: FemModel):
 
 def solve_linear_sri(model: FemModel, rtol: float = 1e-8) -> np.ndarray:
     """Displacement vector (all dofs) of the linear problem with the SRI stiffness."""
-    A, b = reduced_system(model, sri_stiffness(model), model.f_ext)
+    u = prescribed(model)
+    A, b = reduced_system(model, sri_stiffness(model), model.f_ext, u)
     x, _ = solve_reduced(model, A, b, rtol=rtol)
-    u = np.zeros(model.n_dof)
     u[model.free] = x
     return u

@@ -6,10 +6,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from continuum.kinematics import rigid_body_modes
+
 from .assembly import linear_element_matrices
 from .model import FemModel
 from .ordering import nested_dissection, vector_permutation
-from .solvers import DEFAULT_RTOL, SolveInfo, rigid_body_modes, solve
+
+from .solvers import DEFAULT_RTOL, SolveInfo, solve
 
 
 @dataclass
@@ -33,15 +36,20 @@ def stiffness(model: FemModel):
     return model.scatter.matrix(linear_element_matrices(model.G, model.dx, mat.mu, mat.lam))
 
 
-def reduced_system(model: FemModel, K, rhs):
-    """Restrict ``K x = rhs`` to the free dofs (zero prescribed displacements)."""
+def reduced_system(model: FemModel, K, rhs, u_fixed=None):
+    """Restrict ``K u = rhs`` to the free dofs, with the fixed dofs at ``u_fixed`` (full vector,
+    None: zero): ``K_ff x = rhs_f - K_fp u_p``."""
     free = model.free
-    return K[free][:, free], rhs[free]
+    Kf = K[free]
+    b = rhs[free]
+    if u_fixed is not None and np.any(u_fixed[model.fixed]):
+        b = b - Kf[:, model.fixed] @ u_fixed[model.fixed]
+    return Kf[:, free], b
 
 
 def near_nullspace(model: FemModel) -> np.ndarray:
     """Rigid-body modes restricted to the free dofs (AMG near-null space)."""
-    return rigid_body_modes(model.basis.doflocs)[model.free]
+    return rigid_body_modes(model.basis.doflocs.T)[model.free]
 
 
 def fill_ordering(model: FemModel) -> np.ndarray:
@@ -56,13 +64,19 @@ def solve_reduced(model: FemModel, A, b, method: str = "auto", rtol: float = DEF
                  degree=model.degree, ordering=fill_ordering(model))
 
 
+def prescribed(model: FemModel, load_factor: float = 1.0) -> np.ndarray:
+    """Full displacement vector: ``load_factor`` times the prescribed values on the fixed dofs, zero elsewhere."""
+    return load_factor * model.u_fixed if model.u_fixed is not None else np.zeros(model.n_dof)
+
+
 def solve_linear(model: FemModel, method: str = "auto", rtol: float = DEFAULT_RTOL) -> LinearResult:
-    """Solve the linear-elastic problem K u = f with the model's supports and loads."""
+    """Solve the linear-elastic problem K u = f with the model's supports (and their prescribed
+    displacements) and loads."""
     t0 = time.perf_counter()
     K = stiffness(model)
-    A, b = reduced_system(model, K, model.f_ext)
+    u = prescribed(model)
+    A, b = reduced_system(model, K, model.f_ext, u)
     t_asm = time.perf_counter() - t0
     x, info = solve_reduced(model, A, b, method, rtol)
-    u = np.zeros(model.n_dof)
     u[model.free] = x
     return LinearResult(model, u, info, t_asm)

@@ -17,9 +17,9 @@ from __future__ import annotations
 import numpy as np
 from skfem import MeshHex
 
-from hmps.errors import InputError
+from continuum.errors import InputError
 
-from .regions import Region, as_region, check_body, flat_axes
+from continuum.regions import Region, as_region, check_body, flat_axes
 
 REL_TOL = 1e-9
 """Geometric tolerance relative to the largest body dimension (round-off of node coordinates)."""

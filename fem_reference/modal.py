@@ -14,7 +14,7 @@ import scipy.sparse as sp
 from scipy.sparse.linalg import eigsh
 from skfem import BilinearForm
 
-from hmps.errors import InputError
+from continuum.errors import InputError
 
 from .linear import stiffness
 from .model import FemModel

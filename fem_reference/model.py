@@ -1,6 +1,6 @@
 """From a scene (body, supports, loads) to a discrete FEM model.
 
-:func:`build_model` is the single mapping of the region contract (see :mod:`.regions`)
+:func:`build_model` is the single mapping of the scene vocabulary (see :mod:`continuum.scene`)
 onto a structured hexahedral mesh: the mesh gets node planes at every region bound,
 supports become constrained dofs, loads become a consistent external force vector.
 """
@@ -12,13 +12,14 @@ from dataclasses import dataclass, field
 import numpy as np
 from skfem import CellBasis, FacetBasis, LinearForm
 
-from hmps.errors import InputError
-from hmps.material import Material
+from continuum.errors import InputError
+from continuum.material import Material
 
 from .assembly import Scatter
 from .elements import element_spec, gradients, scalar_basis, vector_element_dofs
 from .mesh import REL_TOL, box_mesh, check_aligned, elements_in, facets_in, on_boundary, points_in
-from .regions import Load, Support, check_body, check_load, check_support
+from continuum.regions import check_body
+from continuum.scene import Load, Support
 
 
 @LinearForm
@@ -45,6 +46,7 @@ class FemModel:
     free: np.ndarray
     f_ext: np.ndarray
     build_time: float
+    u_fixed: np.ndarray | None = field(default=None, repr=False)  # prescribed values on the fixed dofs (3 N,)
     _scatter: Scatter | None = field(default=None, repr=False)
 
     @property
@@ -79,9 +81,8 @@ def face_weights(model_mesh, element: str, facets: np.ndarray) -> np.ndarray:
     return _unit.assemble(basis)
 
 
-def load_vector(mesh, basis, element: str, load: Load) -> np.ndarray:
+def load_vector(mesh, basis, element: str, load: Load, name: str = "load") -> np.ndarray:
     """External nodal force vector (3 N,) of one load; total force equals ``load.force``."""
-    name = f"load {load.name!r}"
     force = np.asarray(load.force)
     f = np.zeros(3 * basis.N)
     if load.kind == "point":
@@ -103,14 +104,17 @@ def load_vector(mesh, basis, element: str, load: Load) -> np.ndarray:
     return f
 
 
-def support_dofs(mesh, basis, support: Support, name: str) -> np.ndarray:
-    """Global dofs fixed by one support: listed components at all dof locations in the region."""
+def support_dofs(mesh, basis, support: Support, name: str):
+    """Global dofs fixed by one support (listed components at all dof locations in the region)
+    and their prescribed values."""
     check_aligned(mesh, support.region, name)
     tol = REL_TOL * float(np.max(mesh.p.max(axis=1)))
     nodes = np.flatnonzero(points_in(basis.doflocs, support.region, tol))
     if nodes.size == 0:
         raise InputError(name, f"no node lies inside the support region {support.region}")
-    return (3 * nodes[:, None] + np.asarray(support.components)[None, :]).ravel()
+    comps = np.asarray(support.components)
+    values = support.values_at(basis.doflocs[:, nodes].T, name)[:, comps]
+    return (3 * nodes[:, None] + comps[None, :]).ravel(), values.ravel()
 
 
 def scene_regions(supports, loads, readouts=()) -> list:
@@ -127,16 +131,25 @@ def build_model(size, h: float, element: str, supports, loads, material: Materia
     t0 = time.perf_counter()
     element_spec(element)
     size = check_body(size)
-    supports = [check_support(s, i) for i, s in enumerate(supports)]
-    loads = [check_load(ld, i) for i, ld in enumerate(loads)]
+    supports, loads = list(supports), list(loads)
     if not supports:
         raise InputError("supports", "at least one support is needed for a static solve")
     mesh = box_mesh(size, h, scene_regions(supports, loads, readouts), refine)
     basis = scalar_basis(mesh, element)
-    fixed = np.unique(np.concatenate([support_dofs(mesh, basis, s, f"supports[{i}]") for i, s in enumerate(supports)]))
+    u_fixed = np.zeros(3 * basis.N)
+    held = np.zeros(3 * basis.N, dtype=bool)
+    for i, s in enumerate(supports):
+        dofs, values = support_dofs(mesh, basis, s, f"supports[{i}]")
+        clash = held[dofs] & (np.abs(u_fixed[dofs] - values) > 1e-12 * max(np.abs(values).max(initial=0.0), 1e-300))
+        if np.any(clash):
+            raise InputError(f"supports[{i}]", "prescribes a value different from an earlier support's "
+                                               f"on {int(clash.sum())} shared degrees of freedom")
+        held[dofs] = True
+        u_fixed[dofs] = values
     f = np.zeros(3 * basis.N)
-    for ld in loads:
-        f += load_vector(mesh, basis, element, ld)
-    free = np.setdiff1d(np.arange(3 * basis.N), fixed)
+    for i, ld in enumerate(loads):
+        f += load_vector(mesh, basis, element, ld, f"loads[{i}]")
+    fixed = np.flatnonzero(held)
+    free = np.flatnonzero(~held)
     return FemModel(size, element.lower(), material, mesh, basis, gradients(basis), basis.dx,
-                    vector_element_dofs(basis), fixed, free, f, time.perf_counter() - t0)
+                    vector_element_dofs(basis), fixed, free, f, time.perf_counter() - t0, u_fixed=u_fixed)

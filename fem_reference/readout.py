@@ -1,6 +1,6 @@
 """Read-outs: averages of a displacement component over a region, and point probes.
 
-``region_average`` is a *consistent integral average*: ``int u_c dV / V`` over the
+``region_mean`` is a *consistent integral average*: ``int u_c dV / V`` over the
 elements of a volume region (e.g. the last particle layer, a slab of thickness l0), or
 ``int u_c dA / A`` over the facets of a plane region.  It converges with the mesh, unlike
 a plain nodal mean (``node_average``, given for comparison), which depends on how the
@@ -10,11 +10,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from hmps.errors import InputError
+from continuum.errors import InputError
 
 from .mesh import REL_TOL, elements_in, facets_in, points_in
 from .model import FemModel, face_weights, volume_weights
-from .regions import as_region, flat_axes
+from continuum.regions import as_region, flat_axes
 
 
 def _component(component) -> int:
@@ -36,7 +36,7 @@ def region_weights(model: FemModel, region) -> np.ndarray:
     return w / w.sum()
 
 
-def region_average(model: FemModel, u: np.ndarray, region, component: int) -> float:
+def region_mean(model: FemModel, u: np.ndarray, region, component: int) -> float:
     """Integral average of displacement ``component`` over a volume or plane region."""
     return float(region_weights(model, region) @ u[_component(component)::3])
 

@@ -22,7 +22,7 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from hmps.errors import InputError, NotConvergedError
+from continuum.errors import InputError, NotConvergedError
 
 DIRECT_LIMIT = 40_000
 """Above this many unknowns ``auto`` switches degree-1 systems to AMG-CG (SuperLU on a
@@ -47,19 +47,6 @@ class SolveInfo:
     iterations: int  # CG iterations, or refinement steps after LU
     residual: float
     wall_time: float
-
-
-def rigid_body_modes(coords: np.ndarray) -> np.ndarray:
-    """Six rigid-body modes of interleaved 3-D dofs at points ``coords`` (3, n): (3n, 6)."""
-    x, y, z = coords
-    n = x.size
-    B = np.zeros((3 * n, 6))
-    for c in range(3):
-        B[c::3, c] = 1.0
-    B[0::3, 3], B[1::3, 3] = -y, x
-    B[1::3, 4], B[2::3, 4] = -z, y
-    B[0::3, 5], B[2::3, 5] = z, -x
-    return B
 
 
 REFINEMENT_STEPS = 3

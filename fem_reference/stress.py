@@ -11,16 +11,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from hmps.errors import InputError
+from continuum.errors import InputError
+
+from continuum.material import cauchy, von_mises
 
 from .assembly import deformation_gradient, svk_stress
 from .model import FemModel
-
-
-def von_mises(sigma: np.ndarray) -> np.ndarray:
-    """Von Mises equivalent stress sqrt(3/2 s:s) of stress tensors (..., 3, 3)."""
-    dev = sigma - np.trace(sigma, axis1=-2, axis2=-1)[..., None, None] * np.eye(3) / 3.0
-    return np.sqrt(1.5 * np.einsum("...ij,...ij->...", dev, dev))
 
 
 def quadrature_stresses(model: FemModel, u: np.ndarray, kinematics: str = "green") -> dict:
@@ -30,8 +26,7 @@ def quadrature_stresses(model: FemModel, u: np.ndarray, kinematics: str = "green
     F = deformation_gradient(model.G, ue)
     if kinematics == "green":
         S = svk_stress(F, mat.mu, mat.lam)
-        J = np.linalg.det(F)
-        sigma = F @ S @ np.swapaxes(F, -1, -2) / J[..., None, None]
+        sigma = cauchy(F, S)
     elif kinematics == "linear":
         H = F - np.eye(3)
         eps = 0.5 * (H + np.swapaxes(H, -1, -2))

@@ -6,7 +6,8 @@ first Piola–Kirchhoff P = F S.  Residual ``R(u) = f_int(u) - lambda f_ext`` wi
 finite differences in the tests).  Loads are dead loads (fixed reference direction and
 magnitude), as on the particle side.
 
-Newton with load steps: lambda goes 0 -> 1 in ``n_steps`` increments; each increment is
+Newton with load steps: lambda goes 0 -> 1 in ``n_steps`` increments (the loads and the
+prescribed displacements of the supports scale with it); each increment is
 solved by full Newton with an energy line search (``_line_search``), starting from the
 secant extrapolation of the last two converged states when that lowers the residual
 (it saves about one Newton iteration per increment on the beams of Fig. 5).  If an increment does not
@@ -21,10 +22,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from hmps.errors import InputError, NotConvergedError
+from continuum.errors import InputError, NotConvergedError
 
 from .assembly import svk_element_forces, svk_element_tangents
-from .linear import reduced_system, solve_reduced
+from .linear import prescribed, reduced_system, solve_reduced
 from .model import FemModel
 from .solvers import DEFAULT_RTOL
 
@@ -119,9 +120,16 @@ def _line_search(model, u, du, lam, r, max_evals=5):
 
 
 def newton_increment(model, u, lam, rtol, max_iter, method):
-    """Newton iterations at fixed load factor ``lam`` from ``u``; returns (u, StepReport)."""
+    """Newton iterations at fixed load factor ``lam`` from ``u`` (its fixed dofs are set to the
+    prescribed values at ``lam``); returns (u, StepReport).  The residual is measured against
+    the load and the out-of-balance force of the prescribed displacements alone."""
     t0 = time.perf_counter()
-    ref = max(np.linalg.norm(lam * model.f_ext[model.free]), np.finfo(float).tiny)
+    u = u.copy()
+    u[model.fixed] = prescribed(model, lam)[model.fixed]
+    ref = np.linalg.norm(lam * model.f_ext[model.free])
+    if model.u_fixed is not None and np.any(model.u_fixed):
+        ref = max(ref, float(np.linalg.norm(residual(model, prescribed(model, lam), lam))))
+    ref = max(ref, np.finfo(float).tiny)
     r = residual(model, u, lam)
     norms, alphas = [float(np.linalg.norm(r))], []
     for it in range(1, max_iter + 1):
@@ -152,7 +160,7 @@ def solve_svk(model: FemModel, n_steps: int = 5, rtol: float = NEWTON_RTOL, max_
     if int(n_steps) != n_steps or n_steps < 1:
         raise InputError("n_steps", f"number of load steps must be a positive integer, got {n_steps!r}")
     t0 = time.perf_counter()
-    u = np.zeros(model.n_dof)
+    u = prescribed(model, 0.0)
     lam, dlam, cutbacks = 0.0, 1.0 / n_steps, 0
     steps, records = [], []
     previous = None  # (load factor, u) of the converged state before the current one
@@ -161,7 +169,9 @@ def solve_svk(model: FemModel, n_steps: int = 5, rtol: float = NEWTON_RTOL, max_
         start = u
         if previous is not None:  # secant predictor along the load path
             trial = u + (target - lam) / (lam - previous[0]) * (u - previous[1])
-            if np.linalg.norm(residual(model, trial, target)) < np.linalg.norm(residual(model, u, target)):
+            here = u.copy()
+            here[model.fixed] = prescribed(model, target)[model.fixed]
+            if np.linalg.norm(residual(model, trial, target)) < np.linalg.norm(residual(model, here, target)):
                 start = trial
         u_new, rep = newton_increment(model, start, target, rtol, max_iter, method)
         steps.append(rep)

@@ -2,7 +2,7 @@
 import pytest
 
 from hmps import InputError, Material, ParticleModel, slab, solve_dynamic
-from hmps.readout import region_average
+from hmps.analysis.readout import region_monitor
 
 CUBE = (4e-3, 4e-3, 4e-3)
 
@@ -45,11 +45,53 @@ def test_load_on_no_particles():
 
 def test_static_solve_needs_a_load_and_a_known_method():
     model = ParticleModel.box(CUBE, 1e-3, 2.1)
-    mon = region_average(model, slab(0, 3e-3, 4e-3), "x")
+    mon = region_monitor(model, slab(0, 3e-3, 4e-3), "x")
     with pytest.raises(InputError, match="^loads"):
         solve_dynamic(model, mon)
     model.add_force(slab(0, 3e-3, 4e-3), (1.0, 0, 0))
+    with pytest.raises(InputError, match="^supports: the supports leave 6 rigid-body mode"):
+        solve_dynamic(model, mon)  # a free body under a net force has no static equilibrium
+    model.fix(slab(0, 0, 1e-3))
     with pytest.raises(InputError, match="^method"):
         solve_dynamic(model, mon, method="newton")
     with pytest.raises(InputError, match="^nu_mps"):
         solve_dynamic(model, mon, nu_mps=-1.0)
+
+
+@pytest.mark.parametrize("method", ["nk", "adr", "kd", "dr"])
+def test_ill_posed_static_problems_are_refused_before_any_step(method):
+    """A load lying wholly on supports, and a body whose supports leave a rigid-body motion
+    free that the load drives, are refused at once with the parameter named (earlier:
+    adr ran 2,000,000 steps with division-by-zero warnings; nk failed after 517 CG
+    iterations on 'p.Ap = -1.3e44')."""
+    from hmps.static import solve_static
+    model = ParticleModel.box(CUBE, 1e-3, 2.1)
+    model.fix(slab(0, 0, 1e-3))
+    model.add_force(slab(0, 0, 1e-3), (1.0, 0, 0))
+    mon = region_monitor(model, slab(0, 3e-3, 4e-3), "x")
+    with pytest.raises(InputError, match="^loads: every loaded degree of freedom is held"):
+        solve_static(model, mon, method)
+    free = ParticleModel.box(CUBE, 1e-3, 2.1)
+    free.fix(slab(0, 0, 1e-3), "x")  # leaves translation y and z, rotation about x free
+    free.add_force(slab(0, 3e-3, 4e-3), (0.0, 1.0, 0))
+    with pytest.raises(InputError, match="^supports: .*translation y"):
+        solve_static(free, mon, method)
+
+
+def test_axially_loaded_bar_with_lateral_modes_free_is_accepted():
+    """The paper's axial bar holds its end in x only: the free lateral modes are not driven
+    by an axial load, so the static problem is well posed (and solved)."""
+    from hmps.static import solve_static
+    model = ParticleModel.box((8e-3, 4e-3, 4e-3), 1e-3, 2.1)
+    model.fix(slab(0, 0, 1e-3), "x")
+    model.add_force(slab(0, 7e-3, 8e-3), (100.0, 0, 0))
+    mon = region_monitor(model, slab(0, 7e-3, 8e-3), "x")
+    assert solve_static(model, mon, "nk", tol_res=1e-8).readout > 0
+
+
+def test_non_finite_force_is_refused():
+    model = ParticleModel.box(CUBE, 1e-3, 2.1)
+    with pytest.raises(InputError, match="^load force"):
+        model.add_force(slab(0, 3e-3, 4e-3), (1.0, float("nan"), 0))
+    with pytest.raises(InputError, match="force density"):
+        model.add_body_force(slab(0, 3e-3, 4e-3), (1.0, 0, float("inf")))

@@ -3,9 +3,10 @@ import numpy as np
 import pytest
 
 from hmps import ParticleModel, slab
-from hmps.integrator import Stepper, internal_force, displacement_gradients
-from hmps import kernels
-from hmps.stability import cfl_time_step
+from hmps.dynamics.integrator import Stepper
+from hmps.kernels.evaluate import displacement_gradients, internal_force
+from hmps.kernels import energy as kernels
+from hmps.dynamics.limit import cfl_time_step
 
 
 def random_field(model, amplitude, seed=0):
@@ -18,7 +19,7 @@ def strain_energy(model, u, ea):
     m = model.material
     W = kernels.strain_energy_density_sum(H, m.mu, m.lam)
     if ea:
-        stab = ea * m.E / (model.lambda_L * model.n0)
+        stab = model.stabilization_coefficient(ea)
         W += kernels.stabilization_energy_density_sum(model.geometry, u, H, stab)
     return W * model.volume
 

@@ -8,9 +8,11 @@ fully clamped end restrains the Poisson contraction: the bar is 0.5-2 % stiffer
 import numpy as np
 import pytest
 
-from fem_reference import (Load, Region, Support, axial_bar, build_model, quadrature_stresses,
-                           region_average, solve_linear)
-from hmps.material import STEEL
+from continuum.closed_form import axial_bar
+from continuum.regions import Region
+from continuum.scene import Load, Support
+from fem_reference import build_model, quadrature_stresses, region_mean, solve_linear
+from continuum.material import STEEL
 
 INF = np.inf
 LX, B = 0.04, 0.01
@@ -27,9 +29,9 @@ def _plane(axis, value=0.0):
 @pytest.mark.parametrize("element", ["hex1", "hex2", "hexs2"])
 def test_axial_bar_symmetry_supports_exact(element):
     sup = [Support(_plane(d), (d,)) for d in range(3)]
-    model = build_model((LX, B, B), 0.005, element, sup, [Load(END, (P, 0, 0), "face", "end")], STEEL)
+    model = build_model((LX, B, B), 0.005, element, sup, [Load(END, (P, 0, 0), "face")], STEEL)
     res = solve_linear(model)
-    delta = region_average(model, res.u, END, 0)
+    delta = region_mean(model, res.u, END, 0)
     assert delta == pytest.approx(axial_bar(P, LX, B * B, STEEL), rel=1e-9)
     sxx = quadrature_stresses(model, res.u, "linear")["cauchy"][..., 0, 0]
     assert np.allclose(sxx, P / B ** 2, rtol=1e-8)
@@ -37,6 +39,6 @@ def test_axial_bar_symmetry_supports_exact(element):
 
 def test_clamped_end_restrains_poisson_contraction():
     sup = [Support(_plane(0), (0, 1, 2))]
-    model = build_model((LX, B, B), 0.0025, "hexs2", sup, [Load(END, (P, 0, 0), "face", "end")], STEEL)
-    ratio = region_average(model, solve_linear(model).u, END, 0) / axial_bar(P, LX, B * B, STEEL)
+    model = build_model((LX, B, B), 0.0025, "hexs2", sup, [Load(END, (P, 0, 0), "face")], STEEL)
+    ratio = region_mean(model, solve_linear(model).u, END, 0) / axial_bar(P, LX, B * B, STEEL)
     assert 0.98 < ratio < 0.995

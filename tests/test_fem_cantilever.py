@@ -15,22 +15,24 @@
 import numpy as np
 import pytest
 
-from fem_reference import (Load, Region, Support, build_model, euler_bernoulli_cantilever,
-                           fitted_rate, mesh_convergence, region_average, richardson, solve_linear,
-                           timoshenko_cantilever)
-from hmps.material import STEEL
+from continuum.closed_form import euler_bernoulli_cantilever, timoshenko_cantilever
+from continuum.convergence import fitted_rate, mesh_convergence, richardson
+from continuum.regions import Region
+from continuum.scene import Load, Support
+from fem_reference import build_model, region_mean, solve_linear
+from continuum.material import STEEL
 
 INF = np.inf
 L, H, P = 0.16, 0.02, 1000.0
 TIP = Region((L, -INF, -INF), (L, INF, INF))
 SUPPORTS = [Support(Region((-INF, -INF, -INF), (0.0, INF, INF)))]
-LOADS = [Load(TIP, (0, 0, -P), "face", "tip")]
+LOADS = [Load(TIP, (0, 0, -P), "face")]
 EB = euler_bernoulli_cantilever(P, L, H, H, STEEL)
 
 
 def tip(element, k):
     model = build_model((L, H, H), H / k, element, SUPPORTS, LOADS, STEEL)
-    return -region_average(model, solve_linear(model).u, TIP, 2)
+    return -region_mean(model, solve_linear(model).u, TIP, 2)
 
 
 @pytest.fixture(scope="module")

@@ -2,8 +2,8 @@
 import numpy as np
 import pytest
 
-from fem_reference import fitted_rate, mesh_convergence, richardson
-from hmps.errors import InputError
+from continuum.convergence import fitted_rate, mesh_convergence, richardson
+from continuum.errors import InputError
 
 
 @pytest.mark.parametrize("p", [1.0, 1.5, 2.0, 4.0])

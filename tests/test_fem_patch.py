@@ -9,8 +9,10 @@ import numpy as np
 import pytest
 import scipy.sparse.linalg as spla
 
-from fem_reference import Region, Support, build_model, internal_force, stiffness
-from hmps.material import STEEL
+from continuum.regions import Region
+from continuum.scene import Support
+from fem_reference import build_model, internal_force, stiffness
+from continuum.material import STEEL
 
 INF = np.inf
 ELEMENTS = ("hex1", "hex2", "hexs2")

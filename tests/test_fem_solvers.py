@@ -2,11 +2,13 @@
 import numpy as np
 import pytest
 
-from fem_reference import Load, Region, Support, build_model, region_average, solve_linear
+from continuum.regions import Region
+from continuum.scene import Load, Support
+from fem_reference import build_model, region_mean, solve_linear
 from fem_reference.linear import near_nullspace, reduced_system, stiffness
 from fem_reference.solvers import solve
-from hmps.errors import InputError, NotConvergedError
-from hmps.material import STEEL
+from continuum.errors import InputError, NotConvergedError
+from continuum.material import STEEL
 
 INF = np.inf
 TIP = Region((0.16, -INF, -INF), (0.16, INF, INF))
@@ -19,10 +21,10 @@ def _model(element="hex1", k=4):
 
 def test_amg_cg_matches_direct():
     model = _model("hex1", 8)
-    d_direct = region_average(model, solve_linear(model, method="direct").u, TIP, 2)
+    d_direct = region_mean(model, solve_linear(model, method="direct").u, TIP, 2)
     res = solve_linear(model, method="amg")
     assert res.solve_info.method == "amg" and res.solve_info.residual <= 1e-8
-    assert region_average(model, res.u, TIP, 2) == pytest.approx(d_direct, rel=1e-7)
+    assert region_mean(model, res.u, TIP, 2) == pytest.approx(d_direct, rel=1e-7)
 
 
 def test_iterative_solve_short_of_tolerance_raises():

@@ -2,9 +2,11 @@
 import meshio
 import numpy as np
 
-from fem_reference import Load, Region, Support, build_model, quadrature_stresses, solve_svk, write_vtu
-from fem_reference.stress import von_mises
-from hmps.material import STEEL
+from continuum.regions import Region
+from continuum.scene import Load, Support
+from fem_reference import build_model, quadrature_stresses, solve_svk, write_vtu
+from continuum.material import von_mises
+from continuum.material import STEEL
 
 INF = np.inf
 
@@ -19,7 +21,7 @@ def test_von_mises_of_uniaxial_and_shear():
 def test_cauchy_from_pk2_and_vtu_roundtrip(tmp_path):
     end = Region((0.02, -INF, -INF), (0.02, INF, INF))
     model = build_model((0.02, 0.01, 0.01), 0.005, "hexs2", [Support(Region((-INF,) * 3, (0.0, INF, INF)))],
-                        [Load(end, (2e6, 0, 0), "face", "pull")], STEEL)
+                        [Load(end, (2e6, 0, 0), "face")], STEEL)
     res = solve_svk(model, n_steps=1)
     st = quadrature_stresses(model, res.u)
     F, S, sig = st["F"], st["pk2"], st["cauchy"]

@@ -2,11 +2,12 @@
 import numpy as np
 import pytest
 
-from fem_reference import (Load, Region, Support, build_model, internal_force, quadrature_stresses,
-                           region_average, solve_linear, solve_svk, tangent)
+from continuum.regions import Region
+from continuum.scene import Load, Support
+from fem_reference import build_model, internal_force, quadrature_stresses, region_mean, solve_linear, solve_svk, tangent
 from fem_reference.svk import newton_increment
-from hmps.errors import NotConvergedError
-from hmps.material import STEEL
+from continuum.errors import NotConvergedError
+from continuum.material import STEEL
 
 INF = np.inf
 L, H = 0.08, 0.02
@@ -15,7 +16,7 @@ CLAMP = Support(Region((-INF, -INF, -INF), (0.0, INF, INF)))
 
 
 def _cantilever(element, P, h=0.01):
-    return build_model((L, H, H), h, element, [CLAMP], [Load(TIP, (0, 0, -P), "face", "tip")], STEEL)
+    return build_model((L, H, H), h, element, [CLAMP], [Load(TIP, (0, 0, -P), "face")], STEEL)
 
 
 @pytest.mark.parametrize("element", ["hex1", "hex2", "hexs2"])
@@ -50,9 +51,9 @@ def test_large_rigid_rotation_gives_zero_stress(element):
 
 def test_small_load_agrees_with_linear():
     model = _cantilever("hexs2", P=10.0)  # tip deflection / depth ~ 1e-4
-    lin = region_average(model, solve_linear(model).u, TIP, 2)
+    lin = region_mean(model, solve_linear(model).u, TIP, 2)
     svk = solve_svk(model, n_steps=1)
-    nonlin = region_average(model, svk.u, TIP, 2)
+    nonlin = region_mean(model, svk.u, TIP, 2)
     assert nonlin == pytest.approx(lin, rel=1e-4)
     assert svk.steps[-1].converged and svk.steps[-1].iterations <= 3
 
@@ -66,8 +67,8 @@ def test_newton_converges_quadratically():
     tail = [(a, b) for a, b in zip(r[:-1], r[1:]) if 1e-11 < a < 1e-1]
     assert len(tail) >= 1
     assert all(b <= 50.0 * a ** 2 for a, b in tail), r
-    lin = region_average(model, solve_linear(model).u, TIP, 2)
-    assert abs(region_average(model, res.u, TIP, 2)) < abs(lin)  # geometric stiffening of the bent beam
+    lin = region_mean(model, solve_linear(model).u, TIP, 2)
+    assert abs(region_mean(model, res.u, TIP, 2)) < abs(lin)  # geometric stiffening of the bent beam
 
 
 def test_failed_increment_raises_with_report():

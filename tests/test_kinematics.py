@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 
 from hmps import ParticleModel, Material
-from hmps.fields import stresses
-from hmps.integrator import displacement_gradients, internal_force
+from hmps.analysis.fields import stresses
+from hmps.kernels.evaluate import displacement_gradients, internal_force
 
 BLOCK = (6e-3, 5e-3, 4e-3)
 

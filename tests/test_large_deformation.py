@@ -20,8 +20,8 @@ import pytest
 from scipy.optimize import brentq
 
 import fem_reference as fem
-from fem_reference.closed_form import elastica_cantilever as elastica
-from studies import run_fem, run_hmps
+from continuum.closed_form import elastica_cantilever as elastica
+from studies.adapters import run_fem, run_hmps
 from studies.scenes import elastica_cantilever, midspan_beam
 
 L0, FEM_H, LOAD_STEPS = 4e-3, 0.01, 4

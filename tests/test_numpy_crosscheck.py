@@ -2,8 +2,8 @@
 import numpy as np
 
 from hmps import ParticleModel, slab
-from hmps.integrator import Stepper
-from hmps.numpy_step import NumpyStep
+from hmps.dynamics.integrator import Stepper
+from tests.reference.numpy_step import NumpyStep
 
 
 def test_numba_and_numpy_steps_agree_to_round_off():

@@ -3,10 +3,10 @@ import numpy as np
 import pytest
 
 from hmps import InputError
-from studies import run_fem, run_hmps
+from studies.adapters import run_fem, run_hmps
 from studies.scenes import SCENES, midspan_beam
 
-COARSE = {"axial_bar": {"l0": 5e-3}, "shear_block": {"l0": 5e-3}, "cantilever": {"l0": 4e-3, "length": 0.04},
+COARSE = {"axial_bar": {"l0": 5e-3}, "shear_block": {"l0": 2.5e-3}, "cantilever": {"l0": 4e-3, "length": 0.04},
           "midspan_beam": {"l0": 4e-3, "span": 0.04}, "elastica_cantilever": {"l0": 4e-3, "length": 0.04}}
 
 

@@ -4,9 +4,9 @@ import numpy as np
 import pytest
 
 from hmps import DivergenceError, InputError, ParticleModel, slab
-from hmps.integrator import Stepper
-from hmps.readout import region_average
-from hmps.stability import critical_time_step
+from hmps.dynamics.integrator import Stepper
+from hmps.analysis.readout import region_monitor
+from hmps.dynamics.limit import critical_time_step
 from hmps.static import solve_dynamic
 
 
@@ -43,6 +43,6 @@ def test_viscosity_lowers_the_limit():
 def test_requested_step_above_limit_is_refused():
     model = clamped_block()
     model.add_force(slab(0, 6e-3, 7e-3), (0.0, 1.0, 0.0))
-    mon = region_average(model, slab(0, 6e-3, 7e-3), "y")
+    mon = region_monitor(model, slab(0, 6e-3, 7e-3), "y")
     with pytest.raises(InputError, match="dt"):
         solve_dynamic(model, mon, dt=1.1 * critical_time_step(model, 1.0), nu_mps=1.0)

@@ -4,7 +4,7 @@ import math
 import pytest
 
 from hmps import InputError, Material, ParticleModel
-from studies.tasks_stability import hmps_case
+from studies.adapters.tasks_stability import hmps_outcome as hmps_case
 
 BEAM = {"l0": 2e-3, "length": 0.02, "depth": 0.008, "clamp_layers": 2}
 BAR = {"l0": 2.5e-3, "length": 0.02, "width": 0.01, "force": -1e7}  # 0.48 E A: beyond SVK's limit point

@@ -6,8 +6,9 @@ import numpy as np
 import pytest
 
 from hmps import DivergenceError
-from hmps.stability import critical_time_step, measured_time_step_limit, run_from_noise
-from studies import tasks_stability
+from hmps.dynamics.limit import critical_time_step
+from hmps.dynamics.probe import measured_time_step_limit, run_from_noise
+from studies.adapters import tasks_stability
 
 
 def clamped_block(re_factor=2.1, nu=0.3):

@@ -4,8 +4,8 @@ import numpy as np
 
 from fem_reference.modal import eigenfrequencies
 from hmps import ParticleModel
-from hmps.modes import classify_modes
-from studies import run_fem, run_hmps
+from hmps.analysis.modes import classify_modes
+from studies.adapters import run_fem, run_hmps
 from studies.scenes import cantilever
 
 

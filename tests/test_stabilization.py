@@ -2,8 +2,8 @@
 import numpy as np
 
 from hmps import ParticleModel
-from hmps import kernels
-from hmps.integrator import displacement_gradients, internal_force
+from hmps.kernels import energy as kernels
+from hmps.kernels.evaluate import displacement_gradients, internal_force
 
 
 def checkerboard(model):
@@ -30,7 +30,7 @@ def test_checkerboard_is_a_zero_energy_mode_that_the_penalty_resists():
     assert np.abs(f0[inner]).max() < 1e-12 * np.abs(f1[inner]).max()
     # the penalty force opposes the mode (restoring), and its energy is positive
     assert np.sum(f1[inner] * u[inner]) < 0
-    stab = 0.1 * model.material.E / (model.lambda_L * model.n0)
+    stab = model.stabilization_coefficient(0.1)
     assert kernels.stabilization_energy_density_sum(model.geometry, u, H, stab) > 0
 
 
@@ -40,7 +40,7 @@ def test_penalty_vanishes_for_affine_motion_including_large_rotation():
     F = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]]) @ np.diag([1.01, 0.99, 1.0])
     u = model.X0 @ (F - np.eye(3)).T
     H = displacement_gradients(model, u)
-    stab = model.material.E / (model.lambda_L * model.n0)
+    stab = model.stabilization_coefficient(1.0)
     assert kernels.stabilization_energy_density_sum(model.geometry, u, H, stab) < 1e-20 * model.material.E
     assert np.allclose(internal_force(model, u, ea=1.0), internal_force(model, u, ea=0.0),
                        rtol=0, atol=1e-9 * np.abs(internal_force(model, u)).max())

@@ -2,9 +2,9 @@
 import numpy as np
 import pytest
 
-from fem_reference.convergence import fitted_rate
+from continuum.convergence import fitted_rate
 from hmps import NotConvergedError
-from studies.run_hmps import build_model, displacement_monitor, solve
+from studies.adapters.run_hmps import build_model, displacement_monitor, solve
 from studies.scenes import axial_bar, shear_block
 from hmps.static import solve_dynamic
 

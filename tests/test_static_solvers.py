@@ -15,10 +15,10 @@ import numpy as np
 import pytest
 
 from hmps import NotConvergedError, ParticleModel, slab
-from hmps.integrator import internal_force
-from hmps.readout import region_average
+from hmps.kernels.evaluate import internal_force
+from hmps.analysis.readout import region_monitor
 from hmps.static import solve_static
-from hmps.tangent import TangentOperator, assemble_tangent, tangent_abs_row_sums, tangent_diagonal_blocks
+from hmps.static.tangent import TangentOperator, assemble_tangent, tangent_abs_row_sums, tangent_diagonal_blocks
 
 L, B, L0 = 0.06, 0.01, 2.5e-3
 
@@ -28,7 +28,7 @@ def cantilever(P, ea=0.0):
     model.fix(slab(0, 0, 4 * L0))
     model.add_force(slab(0, L - L0, L), (0.0, 0.0, -P))
     model.set_stabilization(ea)
-    return model, region_average(model, slab(0, L - L0, L), "z")
+    return model, region_monitor(model, slab(0, L - L0, L), "z")
 
 
 @pytest.mark.parametrize("ea", [0.0, 0.5])
@@ -70,7 +70,7 @@ LINEAR = [
     ("kd", dict(mass="physical", tol_u=1e-7, tol_res=1e-6)),
     ("adr", dict(tol_u=1e-7, tol_res=1e-6)),
     ("nk", dict(tol_res=1e-8, preconditioner="fem")),
-    ("nk", dict(tol_res=1e-8, preconditioner="jacobi", krylov="minres")),
+    ("nk", dict(tol_res=1e-8, preconditioner="l1jacobi", krylov="minres")),
     ("nk", dict(tol_res=1e-8)),  # auto: block Jacobi
     ("nk", dict(tol_res=1e-8, preconditioner="twolevel")),
 ]

@@ -10,11 +10,11 @@ are of that size).
 """
 import numpy as np
 
-from fem_reference.convergence import richardson
+from continuum.convergence import richardson
 from hmps import ParticleModel, slab
-from hmps.integrator import Stepper
-from hmps.readout import region_average
-from hmps.stability import cfl_time_step
+from hmps.dynamics.integrator import Stepper
+from hmps.analysis.readout import region_monitor
+from hmps.dynamics.limit import cfl_time_step
 
 CLAMP_LAYERS = 2
 EB_ROOT = 1.8751040687  # first root of cos(x) cosh(x) = -1
@@ -26,7 +26,7 @@ def first_bending_frequency(n_depth: int, slenderness: int = 8, l0: float = 1e-3
     L = slenderness * h
     model = ParticleModel.box((L + CLAMP_LAYERS * l0, h, h), l0, 2.1)
     model.fix(slab(0, 0, CLAMP_LAYERS * l0))
-    tip = region_average(model, slab(0, L + (CLAMP_LAYERS - 1) * l0, L + CLAMP_LAYERS * l0), "y")
+    tip = region_monitor(model, slab(0, L + (CLAMP_LAYERS - 1) * l0, L + CLAMP_LAYERS * l0), "y")
     s = Stepper(model, cfl_time_step(model), monitor=tip)
     xi = np.clip((model.X0[:, 0] - CLAMP_LAYERS * l0) / L, 0.0, None)
     s.u[:, 1] = 1e-9 * xi ** 2 * (3 - xi)  # static tip-load shape: mostly the first mode

@@ -1,0 +1,155 @@
+"""The scene vocabulary of both solvers: supports, loads, read-outs and the Scene itself.
+
+One definition drives the particle solver and the FEM reference; each maps it onto its
+own discretization by the rules below (written once, here).
+
+* **Body**: the box ``[0, Lx] x [0, Ly] x [0, Lz]`` [m] in the reference configuration.
+* **Region** (:class:`continuum.regions.Region`): a closed axis-aligned box.
+  Particles: those whose centres lie in it (particles sit at the centres of their
+  ``l0`` cells, so the slab ``[0, k l0]`` holds the first ``k`` particle layers, a slab of
+  material ``k l0`` thick).  FEM: the nodes in it (supports), the elements or facets in
+  it (loads, read-outs); every region bound is a node plane of the mesh.
+* :class:`Support`: the listed displacement components (``"xz"`` or ``(0, 2)``) of the
+  selected particles / nodes are held at a prescribed value: zero by default, a constant
+  3-vector, or a function ``value(X) -> (n, 3)`` of the reference positions ``X (n, 3)``.
+  Nonlinear solvers step the prescribed values with the load factor.
+* :class:`Load`: a total force [N] with a ``kind``: ``"volume"`` spread uniformly over the
+  material of the region (particles: ``F / n`` each; FEM: body force ``F / V_region``),
+  ``"face"`` a uniform traction ``F / A`` over a plane region on the body boundary (FEM
+  only), ``"point"`` the whole force on the node nearest the region's centre (FEM only;
+  mesh-dependent, for orientation, never a converged reference).
+* :class:`Readout`: the mean of a displacement component over a region (minus that over
+  ``relative_to``), or the mean Cauchy stress component ``(a, b)`` (particles: plain mean
+  over the selected particles; FEM: integral average over the selected elements / facets).
+"""
+from dataclasses import dataclass, field
+import math
+
+import numpy as np
+
+from .errors import InputError
+from .material import STEEL, Material
+from .regions import Region, as_region
+
+AXES = "xyz"
+LOAD_KINDS = ("volume", "face", "point")
+QUANTITIES = ("displacement", "stress")
+
+
+def parse_components(components, name: str = "components") -> tuple:
+    """``'xz'`` or ``(0, 2)`` -> ``(0, 2)``: a non-empty sorted tuple of distinct axis indices."""
+    if isinstance(components, str):
+        if not components or any(c not in AXES for c in components.lower()):
+            raise InputError(name, f"use letters from 'xyz', got {components!r}")
+        comps = [AXES.index(c) for c in components.lower()]
+    else:
+        try:
+            comps = [int(c) for c in components]
+        except (TypeError, ValueError):
+            raise InputError(name, f"use 'xyz' letters or indices 0, 1, 2, got {components!r}") from None
+    if not comps or len(set(comps)) != len(comps) or min(comps) < 0 or max(comps) > 2:
+        raise InputError(name, f"need a non-empty set of distinct components from x, y, z (0, 1, 2), got {components!r}")
+    return tuple(sorted(comps))
+
+
+def finite_vector(value, name: str) -> tuple:
+    """A finite 3-vector as a tuple of floats; InputError naming ``name`` otherwise."""
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise InputError(name, f"need a 3-vector of numbers, got {value!r}") from None
+    if arr.shape != (3,) or not np.all(np.isfinite(arr)):
+        raise InputError(name, f"need a finite 3-vector, got {value!r}")
+    return tuple(float(v) for v in arr)
+
+
+@dataclass(frozen=True)
+class Support:
+    """Displacement ``components`` held at ``value`` (None: zero; a 3-vector; or ``f(X) -> (n, 3)``)."""
+
+    region: Region
+    components: tuple = (0, 1, 2)
+    value: object = None
+
+    def __post_init__(self):
+        object.__setattr__(self, "region", as_region(self.region, "support"))
+        object.__setattr__(self, "components", parse_components(self.components, "support components"))
+        if self.value is not None and not callable(self.value):
+            object.__setattr__(self, "value", finite_vector(self.value, "support value"))
+
+    @property
+    def prescribed(self) -> bool:
+        """True if the support holds a non-zero (or position-dependent) displacement."""
+        return self.value is not None and (callable(self.value) or any(self.value))
+
+    def values_at(self, X: np.ndarray, name: str = "support") -> np.ndarray:
+        """The prescribed displacement (n, 3) at reference positions ``X`` (zeros if none)."""
+        X = np.asarray(X, dtype=float)
+        if self.value is None:
+            return np.zeros_like(X)
+        if not callable(self.value):
+            return np.broadcast_to(np.asarray(self.value), X.shape).copy()
+        out = np.asarray(self.value(X), dtype=float)
+        if out.shape != X.shape:
+            raise InputError(f"{name} value", f"a prescribed-displacement function must return an array of shape "
+                                              f"{X.shape} for {len(X)} points, got {out.shape}")
+        if not np.all(np.isfinite(out)):
+            raise InputError(f"{name} value", "the prescribed displacement is not finite at some points")
+        return out
+
+
+@dataclass(frozen=True)
+class Load:
+    """A total force ``force`` [N] applied over ``region`` as ``kind`` (volume / face / point)."""
+
+    region: Region
+    force: tuple
+    kind: str = "volume"
+
+    def __post_init__(self):
+        object.__setattr__(self, "region", as_region(self.region, "load"))
+        object.__setattr__(self, "force", finite_vector(self.force, "load force"))
+        if self.kind not in LOAD_KINDS:
+            raise InputError("load kind", f"choose one of {LOAD_KINDS}, got {self.kind!r}")
+
+
+@dataclass(frozen=True)
+class Readout:
+    """Mean of displacement ``component`` over ``region``, minus that over ``relative_to``
+    (``quantity="displacement"``), or the mean Cauchy stress component ``(a, b)`` (``"stress"``)."""
+
+    region: Region
+    component: object
+    quantity: str = "displacement"
+    relative_to: Region | None = None
+    scale: float = 1.0  # e.g. -1 to report a downward deflection as positive
+
+    def __post_init__(self):
+        if self.quantity not in QUANTITIES:
+            raise InputError("readout quantity", f"choose one of {QUANTITIES}, got {self.quantity!r}")
+        if not math.isfinite(self.scale):
+            raise InputError("readout scale", f"must be finite, got {self.scale!r}")
+
+    @property
+    def axis(self) -> int:
+        """The displacement component as an index 0, 1, 2."""
+        c = self.component
+        return AXES.index(c) if isinstance(c, str) else int(c)
+
+
+@dataclass(frozen=True)
+class Scene:
+    """A boundary-value problem on the box ``[0, size]``, with its claim and reference values."""
+
+    name: str
+    size: tuple
+    l0: float
+    supports: tuple
+    loads: tuple
+    readouts: dict
+    theory: dict = field(default_factory=dict)  # read-out name -> closed-form value
+    material: Material = STEEL
+    claim: str = ""
+    nonlinear: bool = False
+    monitor: str = ""  # the read-out that decides convergence of a dynamic run
+    fem_supports: tuple = ()  # FEM-only supports removing rigid-body modes (exact by symmetry)

@@ -1,0 +1,234 @@
+"""Problem set-up: a body of particles with its supports, prescribed displacements and loads.
+
+    model = ParticleModel.box((0.04, 0.01, 0.01), l0=1e-3, re_factor=2.1, material=STEEL)
+    model.fix(slab(0, 0, 1e-3), components="x")
+    model.add_force(slab(0, 0.039, 0.04), (5000.0, 0, 0))
+
+``ParticleModel`` only holds arrays and the constants derived from them (the kernels'
+:class:`~hmps.kernels.types.Physics` and :class:`~hmps.kernels.types.Loads`); the physics
+lives in :mod:`hmps.kernels`, time integration in :mod:`hmps.dynamics`, static solvers in
+:mod:`hmps.static`.  It also checks that a static problem is well posed before a solver
+starts (:meth:`ParticleModel.check_static_problem`).
+"""
+from dataclasses import dataclass, field
+import math
+
+import numpy as np
+
+from continuum.body import Body
+from continuum.errors import InputError
+from continuum.kinematics import describe_modes, free_rigid_modes
+from continuum.material import STEEL, Material
+from continuum.regions import Region
+from continuum.scene import Load, Support, finite_vector
+
+from ..kernels.evaluate import internal_force
+from ..kernels.types import Geometry, Loads, Physics
+from . import neighbors
+from .lattice import Lattice, body_lattice, select
+
+DIMENSION = 3  # d of the MPS viscosity model, eq. (12)
+
+
+@dataclass
+class ParticleModel:
+    """Particles of one body: reference lattice, fixed neighbourhoods, supports and loads."""
+
+    lattice: Lattice
+    l0: float
+    re_factor: float
+    material: Material
+    weight_kind: str
+    geometry: Geometry
+    n0: float
+    lambda_L: float
+    fext: np.ndarray = field(repr=False)  # external force per unit volume at full load (n, 3)
+    mask: np.ndarray = field(repr=False)  # 1 free, 0 fixed (n, 3)
+    u_fixed: np.ndarray = field(repr=False)  # prescribed displacement of the fixed DOFs at full load (n, 3)
+    ea: float = 0.0  # stabilization coefficient E_a in units of E (0: off, the paper's method)
+
+    @classmethod
+    def box(cls, size, l0: float, re_factor: float = 2.1, material: Material = STEEL,
+            weight: str = "eq4") -> "ParticleModel":
+        """Fill the box ``[0, size]`` with particles at spacing ``l0``; ``re = re_factor * l0``."""
+        return cls.from_body(Body.box(size, material), l0, re_factor, weight)
+
+    @classmethod
+    def from_body(cls, body: Body, l0: float, re_factor: float = 2.1, weight: str = "eq4") -> "ParticleModel":
+        """Fill ``body`` (a union of boxes) with particles at spacing ``l0``; ``re = re_factor * l0``."""
+        if weight not in neighbors.WEIGHTS:
+            raise InputError("weight", f"unknown weight {weight!r}; choose one of {neighbors.WEIGHTS}")
+        if not (math.isfinite(re_factor) and re_factor > 1.0):
+            raise InputError("re", f"influence radius must exceed the spacing (re/l0 > 1), got {re_factor!r}")
+        if not body.homogeneous:
+            raise InputError("body", "the particle solver takes one material per body (per-box materials: "
+                                     "not yet supported)")
+        material = body.material
+        lat = body_lattice(body, l0)
+        X = lat.X
+        re = re_factor * l0
+        ptr, nbr = neighbors.neighbour_lists(X, re)
+        rows = np.repeat(np.arange(len(X)), np.diff(ptr))
+        w = neighbors.weight(np.linalg.norm(X[nbr] - X[rows], axis=1), re, weight)
+        A = neighbors.shape_matrices(X, ptr, nbr, w)
+        Ainv = neighbors.checked_inverse(A, re_factor)
+        n0, lam_L = neighbors.interior_constants(l0, re, weight)
+        return cls(lattice=lat, l0=l0, re_factor=re_factor, material=material, weight_kind=weight,
+                   geometry=Geometry(X, ptr, nbr, w, Ainv), n0=n0, lambda_L=lam_L,
+                   fext=np.zeros_like(X), mask=np.ones_like(X), u_fixed=np.zeros_like(X))
+
+    # --- sizes -----------------------------------------------------------------
+    @property
+    def X0(self) -> np.ndarray:
+        """Reference positions (n, 3)."""
+        return self.geometry.X0
+
+    @property
+    def shape(self) -> tuple:
+        """Cells of the lattice's bounding box along x, y, z."""
+        return self.lattice.shape
+
+    @property
+    def n(self) -> int:
+        return len(self.X0)
+
+    @property
+    def volume(self) -> float:
+        """Particle volume l0^3."""
+        return self.l0 ** 3
+
+    @property
+    def pairs(self) -> int:
+        """Number of directed neighbour pairs (CSR entries)."""
+        return len(self.geometry.nbr)
+
+    # --- regions, supports, loads ---------------------------------------------------
+    def particles_in(self, region: Region, what: str = "region") -> np.ndarray:
+        """Indices of particles in ``region``; InputError naming ``what`` if there are none."""
+        idx = select(self.X0, region, self.l0)
+        if idx.size == 0:
+            raise InputError(what, f"{region.describe()} contains no particles")
+        return idx
+
+    def fix(self, region: Region, components="xyz", name: str = "support", value=None) -> np.ndarray:
+        """Hold displacement ``components`` of the particles in ``region`` at ``value``
+        (None: zero; a 3-vector; or a function ``value(X) -> (n, 3)`` of their reference positions)."""
+        return self.apply_support(Support(region, components, value), name)
+
+    def apply_support(self, support: Support, name: str = "support") -> np.ndarray:
+        """Apply a :class:`continuum.scene.Support` to the particles it selects."""
+        idx = self.particles_in(support.region, name)
+        comps = list(support.components)
+        self.mask[np.ix_(idx, comps)] = 0.0
+        self.u_fixed[np.ix_(idx, comps)] = support.values_at(self.X0[idx], name)[:, comps]
+        return idx
+
+    def add_force(self, region: Region, total_force, name: str = "load") -> np.ndarray:
+        """Spread a total force [N] evenly over the particles of ``region``."""
+        force = np.asarray(finite_vector(total_force, f"{name} force"))
+        idx = self.particles_in(region, name)
+        self.fext[idx] += force / (len(idx) * self.volume)
+        return idx
+
+    def apply_load(self, load: Load, name: str = "load") -> np.ndarray:
+        """Apply a :class:`continuum.scene.Load` (kind "volume": spread over its particles)."""
+        if load.kind != "volume":
+            raise InputError(name, f"the particle solver takes volume loads (a total force over the "
+                                   f"particles of a region), got kind {load.kind!r}")
+        return self.add_force(load.region, load.force, name)
+
+    def add_traction(self, region: Region, traction, area: float, name: str = "load") -> np.ndarray:
+        """A uniform traction [Pa] on a face of ``area`` [m^2], carried by the particle layer ``region``."""
+        if not (math.isfinite(area) and area > 0):
+            raise InputError("area", f"face area must be positive, got {area!r}")
+        return self.add_force(region, np.asarray(finite_vector(traction, f"{name} traction")) * area, name)
+
+    def add_body_force(self, region: Region, force_density, name: str = "load") -> np.ndarray:
+        """A body force [N/m^3] on the particles of ``region`` (a constant 3-vector, or a
+        function ``b(X) -> (n, 3)`` of their reference positions)."""
+        idx = self.particles_in(region, name)
+        if callable(force_density):
+            b = np.asarray(force_density(self.X0[idx]), dtype=float)
+            if b.shape != (len(idx), 3) or not np.all(np.isfinite(b)):
+                raise InputError(f"{name} force density", f"the body-force function must return finite values of "
+                                                          f"shape ({len(idx)}, 3), got {b.shape}")
+        else:
+            b = np.asarray(finite_vector(force_density, f"{name} force density"))
+        self.fext[idx] += b
+        return idx
+
+    def set_stabilization(self, ea: float):
+        """Zero-energy-mode penalty E_a = ea * E (0 switches it off)."""
+        if not (math.isfinite(ea) and ea >= 0):
+            raise InputError("ea", f"stabilization coefficient must be >= 0, got {ea!r}")
+        self.ea = float(ea)
+
+    # --- kernel arguments -------------------------------------------------------------
+    def viscosity_coefficient(self, nu_mps: float) -> float:
+        """Factor of eq. (12): nu_MPS * 2d / (lambda_L n0) with d = 3."""
+        if not (math.isfinite(nu_mps) and nu_mps >= 0):
+            raise InputError("nu_mps", f"viscosity must be >= 0, got {nu_mps!r}")
+        return nu_mps * 2 * DIMENSION / (self.lambda_L * self.n0)
+
+    def stabilization_coefficient(self, ea: float | None = None) -> float:
+        """Factor ``E_a E / (lambda_L n0)`` of the stabilization force (``ea`` None: the model's E_a).
+
+        The force on particle i is ``c sum_j w_ij (z_ij - z_ji)`` with ``z_ij = u_j - u_i - H_i r0_ij``
+        (:mod:`hmps.kernels.passes`); its energy ``(c/2) sum_i sum_j w_ij |z_ij|^2``."""
+        ea = self.ea if ea is None else float(ea)
+        if not (math.isfinite(ea) and ea >= 0):
+            raise InputError("ea", f"stabilization coefficient must be >= 0, got {ea!r}")
+        return ea * self.material.E / (self.lambda_L * self.n0)
+
+    def physics(self, nu_mps: float = 0.0, ea: float | None = None) -> Physics:
+        """The kernels' constants: Lamé, density, viscosity and stabilization factors."""
+        m = self.material
+        return Physics(m.mu, m.lam, m.rho, self.viscosity_coefficient(nu_mps), self.stabilization_coefficient(ea))
+
+    @property
+    def prescribed(self) -> bool:
+        """True if a support prescribes a non-zero displacement."""
+        return bool(np.any(self.u_fixed))
+
+    def loads(self, ramp_time: float = 0.0) -> Loads:
+        if not (math.isfinite(ramp_time) and ramp_time >= 0):
+            raise InputError("ramp_time", f"must be >= 0, got {ramp_time!r}")
+        return Loads(self.fext, self.mask, float(ramp_time), self.u_fixed, self.prescribed)
+
+    def applied_force(self) -> np.ndarray:
+        """Total external force [N] on the free DOFs (sum over particles), at full load."""
+        return (self.fext * self.mask).sum(axis=0) * self.volume
+
+    def initial_state(self, scale: float = 1.0) -> np.ndarray:
+        """Displacement (n, 3): ``scale`` times the prescribed values on the fixed DOFs, zero elsewhere."""
+        return scale * self.u_fixed * (1.0 - self.mask)
+
+    def reference_force(self, ea: float | None = None) -> float:
+        """Norm of the out-of-balance force (per unit volume) of the starting state at full load,
+        ``|mask (f_int(u0) + f_ext)|`` with ``u0`` the prescribed displacements (zero elsewhere):
+        ``|mask f_ext|`` when nothing is prescribed.  Static residuals are measured relative to it."""
+        out = self.fext * self.mask
+        if self.prescribed:
+            out = out + self.mask * internal_force(self, self.initial_state(), ea)
+        return float(np.linalg.norm(out))
+
+    # --- well-posedness ------------------------------------------------------------------
+    def check_static_problem(self):
+        """InputError unless the model is a well-posed static problem: something drives it (a
+        load on free DOFs or a prescribed displacement), and no rigid-body motion that the
+        supports leave free carries part of the load (no equilibrium would exist)."""
+        free_load = (self.fext * self.mask).ravel()
+        if not (np.any(free_load) or self.prescribed):
+            if np.any(self.fext):
+                raise InputError("loads", "every loaded degree of freedom is held by a support: the load lies "
+                                          "wholly on the supports and drives nothing")
+            raise InputError("loads", "the model carries no load and prescribes no displacement")
+        Q = free_rigid_modes(self.X0, self.mask.ravel() == 0)
+        if Q.shape[1] and np.any(free_load):
+            driven = np.linalg.norm(Q.T @ free_load) / np.linalg.norm(free_load)
+            if driven > 1e-8:
+                names = describe_modes(Q, self.X0)
+                raise InputError("supports", f"the supports leave {Q.shape[1]} rigid-body mode(s) free ({names}) "
+                                             "and the load drives them: no static equilibrium exists; hold the "
+                                             "body against these motions")
+

@@ -1,0 +1,202 @@
+"""Quasi-static Newton-Krylov solver for the discrete HMPS equilibrium.
+
+Solves ``mask * (f_int(u) + s f_ext) = 0`` (eq. 9 + stabilization + loads; the fixed DOFs
+at ``s u_fixed``, their prescribed values) for the load factors ``s = 1/N, 2/N, ..., 1``
+(``load_steps`` N; one suffices in the linear range).  Each Newton step solves
+``K du = r`` with the tangent ``K = -d(mask f)/du`` (the Hessian of the discrete strain
+energy over V, symmetric), applied matrix-free (:class:`hmps.static.tangent.TangentOperator`,
+exact linearization, ~one force evaluation a product) by preconditioned CG (default) or
+MINRES (:mod:`hmps.static.krylov`), with a preconditioner of
+:mod:`hmps.static.preconditioners` (``preconditioner=``; the default ``"auto"`` is block
+Jacobi, see there for the measured trade-offs).
+
+Every linear solve is checked on its true residual; one that misses its tolerance
+within ``max_krylov`` iterations raises :class:`NotConvergedError`, as does a Newton
+iteration that misses ``tol_res`` within ``max_newton`` steps.  Convergence: the
+out-of-balance force over the model's reference force (Euclidean norms of force
+densities on the free DOFs, the measure of :meth:`Stepper.residual`) at most ``tol_res``.
+"""
+import math
+import time
+
+import numpy as np
+
+from continuum.errors import InputError, NotConvergedError
+
+from ..kernels import energy, passes
+from ..kernels.evaluate import displacement_gradients
+from ..kernels.types import Loads, evaluate
+from .krylov import pcg, pminres
+from .preconditioners import build_preconditioner
+from .result import notify
+from .tangent import TangentOperator
+
+KRYLOV = ("cg", "minres")
+
+
+class Equilibrium:
+    """The discrete equilibrium at a load factor ``s``: residual ``r = mask (f_int(u) + s f_ext)``
+    (flat, 3n) and the total potential energy per unit volume ``pi = sum_i psi_i +
+    stabilization - s f_ext . u``, whose gradient on the free DOFs is ``-r`` (the merit
+    function of the line search); residual norms are relative to the model's reference force."""
+
+    def __init__(self, model, ea):
+        self.model = model
+        self.ea = ea
+        self.phys = model.physics(0.0, ea)
+        self.fext = (model.fext * model.mask).ravel()
+        self.fref = model.reference_force(ea)
+        self.loads = Loads(model.fext, model.mask, 0.0, model.u_fixed, model.prescribed)
+        n = model.n
+        self.H = np.empty((n, 3, 3))
+        self.Q = np.empty((n, 3, 3))
+        self.out = np.empty((n, 3))
+        self.zero = np.zeros((n, 3))
+        self.evaluations = 0
+
+    def at(self, u, load_factor):
+        """(residual, energy, relative residual norm) of the flat state ``u``."""
+        m, phys = self.model, self.phys
+        U = u.reshape(-1, 3)
+        passes.stress_pass(m.geometry, phys, U, self.H, self.Q)
+        passes.force_pass(m.geometry, phys, self.loads, load_factor, U, self.zero, self.H, self.Q, self.out)
+        e = energy.strain_energy_density_sum(self.H, phys.mu, phys.lam)
+        if phys.stab_coef != 0.0:
+            e += energy.stabilization_energy_density_sum(m.geometry, U, self.H, phys.stab_coef)
+        self.evaluations += 1
+        r = self.out.ravel().copy()
+        return r, e - load_factor * float(self.fext @ u), np.linalg.norm(r) / self.fref
+
+    def prescribe(self, u, load_factor):
+        """The flat state ``u`` with its fixed DOFs at ``load_factor * u_fixed`` (in place)."""
+        if self.model.prescribed:
+            fixed = self.model.mask.ravel() == 0
+            u[fixed] = load_factor * self.model.u_fixed.ravel()[fixed]
+        return u
+
+
+def min_det_f(model, u) -> float:
+    """Smallest det F over the particles for the flat displacement vector ``u``."""
+    return float(np.linalg.det(displacement_gradients(model, u.reshape(model.n, 3)) + np.eye(3)).min())
+
+
+def forcing_term(res, res_prev, tol, eta_max):
+    """Relative tolerance of the next linear solve: ``0.2 tol / res`` for the first solve of a
+    load step (all the linear range needs), then ``max(0.2 tol / res, min(eta_max, res,
+    0.9 (res / res_prev)^2))``, which keeps the quadratic rate of exact Newton near the solution."""
+    full = 0.2 * tol / res
+    if res_prev is None:
+        return min(full, 0.5)
+    return min(0.5, max(full, min(eta_max, res, 0.9 * (res / res_prev) ** 2)))
+
+
+def line_search(eq, u, du, r, energy, res, load_factor):
+    """Step length along ``du``: the full step if it lowers the energy (Armijo, c1 = 1e-4) or
+    the residual norm, else cut back by safeguarded quadratic interpolation of the energy.
+    Returns (step length, new state, its residual, energy, relative residual)."""
+    slope = -float(r @ du)  # d pi / d alpha at alpha = 0 (< 0 for an SPD tangent)
+    alpha = 1.0
+    while True:
+        trial = u + alpha * du
+        rt, et, rest = eq.at(trial, load_factor)
+        if et <= energy + 1e-4 * alpha * slope or rest < res or alpha < 1e-3:
+            return alpha, trial, rt, et, rest
+        # minimizer of the quadratic through pi(0), pi'(0), pi(alpha), kept in [0.1, 0.5] alpha
+        denom = 2.0 * (et - energy - slope * alpha)
+        a_new = -slope * alpha * alpha / denom if denom > 0 else 0.5 * alpha
+        alpha = min(0.5 * alpha, max(0.1 * alpha, a_new))
+
+
+def newton_krylov(model, monitor, load_steps: int = 1, tol_res: float = 1e-8,
+                  krylov: str = "cg", preconditioner: str = "auto", ea=None,
+                  max_newton: int = 30, max_krylov: int = 20000, eta_max: float = 0.1,
+                  amg_options=None, progress=None):
+    """Equilibrium by load-stepped inexact Newton; returns a dict for :class:`StaticResult`.
+
+    Step acceptance (:func:`line_search`): the total potential energy or the residual
+    must fall.  The residual norm alone is no merit function here: the first (linear)
+    step of a bending load step raises it ~60x (membrane forces of the rotated beam)
+    although it is an excellent step (the next two give 5e-2, 1e-6).
+    Forcing terms: :func:`forcing_term`.  Load steps after the first start from the linear
+    extrapolation of the two last converged states (kept only if it lowers the residual).
+    ``progress(info)`` is called before every Newton iteration.
+    """
+    if krylov not in KRYLOV:
+        raise InputError("krylov", f"unknown {krylov!r}; choose one of {KRYLOV}")
+    if not (isinstance(load_steps, int) and load_steps >= 1):
+        raise InputError("load_steps", f"need an integer >= 1, got {load_steps!r}")
+    if not tol_res > 0:
+        raise InputError("tol_res", f"must be > 0, got {tol_res!r}")
+    model.check_static_problem()
+    t_start = time.perf_counter()
+    ea = model.ea if ea is None else ea
+    eq = Equilibrium(model, ea)
+    M, pinfo = build_preconditioner(model, preconditioner, ea=ea, amg_options=amg_options)
+    diag_fixed = pinfo.get("diag_fixed", 1.0)
+    setup_products = pinfo.get("setup_products", 0)
+    n = model.n
+    u = np.zeros(3 * n)
+    u_last = None  # previous converged state (for the load-path predictor)
+    products = newton_its = 0
+    krylov_its, residuals, steps_taken, history = [], [], [], []
+    res = math.inf
+    solve = (lambda A, b, rt: pcg(A, b, M, rt, max_krylov)) if krylov == "cg" else \
+        (lambda A, b, rt: pminres(A, b, M, rt, max_krylov))
+    for step in range(1, load_steps + 1):
+        load_factor = step / load_steps
+        tol = tol_res if step == load_steps else max(tol_res, 1e-6)
+        u_conv = u
+        u = eq.prescribe(u.copy(), load_factor)
+        r, energy_, res = eq.at(u, load_factor)
+        if u_last is not None:  # linear extrapolation of the load path
+            trial = eq.prescribe(2 * u_conv - u_last, load_factor)
+            rt, et, rest = eq.at(trial, load_factor)
+            if rest < res:
+                r, energy_, res, u = rt, et, rest, trial
+        step_res = [res]
+        res_prev = None
+        for it in range(max_newton + 1):
+            notify(progress, method="nk", load_factor=load_factor, newton=it, residual=res,
+                   krylov=int(sum(krylov_its)))
+            if res <= tol:
+                break
+            if it == max_newton:
+                raise NotConvergedError(
+                    f"Newton did not converge at load factor {load_factor:g} in {max_newton} iterations "
+                    f"(residual {res:.2e} > {tol:g})",
+                    stats={"newton_iterations": newton_its, "residual": res, "krylov": krylov_its,
+                           "residuals": residuals + [step_res]})
+            A = TangentOperator(model, u.reshape(n, 3), ea=ea, diag_fixed=diag_fixed)
+            rtol = forcing_term(res, res_prev, tol, eta_max)
+            res_prev = res
+            try:
+                du, k = solve(A, r, rtol)
+            except NotConvergedError as e:
+                jmin = min_det_f(model, u)
+                raise NotConvergedError(
+                    f"Newton at load factor {load_factor:g}, iteration {it}: {e}; smallest det F of the iterate "
+                    f"{jmin:.3g} (an indefinite tangent: the load passes a limit point of "
+                    "the SVK law, e.g. crushing, or inverts the body)",
+                    stats={"newton_iterations": newton_its, "residual": res, "load_factor": load_factor,
+                           "det_F_min": jmin}) from e
+            products += A.products
+            krylov_its.append(k)
+            alpha, u, r, energy_, res = line_search(eq, u, du, r, energy_, res, load_factor)
+            steps_taken.append(alpha)
+            step_res.append(res)
+            newton_its += 1
+        residuals.append(step_res)
+        u_last = u_conv
+        history.append(evaluate(monitor, u.reshape(n, 3)))
+    U = u.reshape(n, 3)
+    jmin = min_det_f(model, u)
+    if jmin <= 0:
+        raise NotConvergedError(f"equilibrium found has an inverted particle (det F = {jmin:.3g})",
+                                stats={"residual": res})
+    return dict(u=U, readout=evaluate(monitor, U), iterations=newton_its,
+                force_evaluations=eq.evaluations + products + setup_products, residual=res,
+                wall_time=time.perf_counter() - t_start, history=np.array(history),
+                info=dict(pinfo, krylov=krylov, krylov_iterations=krylov_its,
+                          krylov_total=int(sum(krylov_its)), tangent_products=products,
+                          residual_evaluations=eq.evaluations, load_steps=load_steps, ea=ea,
+                          newton_residuals=residuals, step_lengths=steps_taken))

@@ -1,0 +1,347 @@
+"""Tangent of the discrete HMPS internal force: matrix-free and assembled sparse.
+
+The internal force per unit volume is ``f = -(1/V) dW/du`` (eq. 9, plus the optional
+stabilization), so the tangent ``K = -df/du`` is the Hessian of the discrete strain
+energy over V: symmetric, and positive definite on the free DOFs of a supported body
+up to the soft spurious modes of the least-squares F.
+
+Derivation (conventions of :mod:`hmps.kernels`).  ``H_i = sum_m u_m (x) G_im`` with
+``G_ij = w_ij A_i^-1 r0_ij`` for a neighbour j and ``G_ii = -sum_j G_ij``.  Then
+``f_m = -sum_i P_i G_im`` (P = F S, first Piola-Kirchhoff) and, for St. Venant-Kirchhoff,
+the 3x3 block coupling particles m and n through particle i is (a = G_im, b = G_in)::
+
+    K_mn += (a . S_i b) I + mu (a . b) F F^T + mu (F b) (x) (F a) + lam (F a) (x) (F b)
+
+The stabilization energy ``(c/2) sum_i sum_j w_ij |z_ij|^2`` with
+``z_ij = u_j - u_i - H_i r0_ij`` is quadratic; its Hessian is
+``c sum_ij w_ij d_ij d_ij^T (x) I`` with ``d_ijp = delta_pj - delta_pi - G_ip . r0_ij``.
+
+A particle couples to the particles within 2 re (neighbours of neighbours), ~310 blocks
+a row at re = 2.1 l0 in the interior: the assembled matrix is 8x larger than the force's
+own data.  Rows are assembled independently (one row of blocks in a local scratch
+indexed by the lattice offset), so the assembly is parallel without atomics.  Columns
+are found through the lattice's cell -> particle map, so any particle set on a lattice
+works, whatever its numbering.
+"""
+import numpy as np
+import scipy.sparse as sp
+from numba import njit, prange
+
+from continuum.errors import InputError
+
+from ..kernels import passes
+from ..kernels.tensor3 import green_lagrange, load9, mm, store9, svk_pk2
+from ..kernels.types import OPTS, Loads
+
+_R = 4  # max lattice offset of a coupled pair (|r_mn| < 2 re needs re < 2.5 l0)
+_W = 2 * _R + 1
+
+
+def lattice_index(model) -> np.ndarray:
+    """Integer lattice coordinates (n, 3) of the particles."""
+    return model.lattice.ijk
+
+
+def require_full_box(model, what: str):
+    """InputError unless the particles fill their lattice's bounding box, numbered x-fastest."""
+    ijk = model.lattice.ijk
+    nx, ny, _ = model.shape
+    if not np.array_equal(ijk[:, 0] + nx * (ijk[:, 1] + ny * ijk[:, 2]), np.arange(model.n)):
+        raise InputError("model", f"{what} needs the full box lattice of ParticleModel.box")
+
+
+def coefficient_vectors(model):
+    """G per CSR slot (nnz, 3) and G_ii per particle (n, 3): the weights of u in H."""
+    X0, ptr, nbr, w, Ainv = model.geometry
+    rows = np.repeat(np.arange(model.n), np.diff(ptr))
+    r0 = X0[nbr] - X0[rows]
+    g = w[:, None] * np.einsum("kab,kb->ka", Ainv[rows], r0)
+    gself = -np.add.reduceat(g, ptr[:-1], axis=0)
+    return np.ascontiguousarray(g), np.ascontiguousarray(gself)
+
+
+# --- matrix-free product -----------------------------------------------------------------
+
+@njit(parallel=True, **OPTS)
+def linearized_stress_pass(geo, mu, lam, H, du, dH, dQ):
+    """dH_i = H_i(du) and dQ_i = dP_i A_i^-1 with dP = dH S + F (C : sym(F^T dH)) at H."""
+    for i in prange(du.shape[0]):
+        dh = passes.displacement_gradient(geo, du, i)
+        h = load9(H, i)
+        f = (h[0] + 1.0, h[1], h[2], h[3], h[4] + 1.0, h[5], h[6], h[7], h[8] + 1.0)
+        s = svk_pk2(green_lagrange(h), mu, lam)
+        ft = (f[0], f[3], f[6], f[1], f[4], f[7], f[2], f[5], f[8])
+        m = mm(ft, dh)
+        de = (m[0], 0.5 * (m[1] + m[3]), 0.5 * (m[2] + m[6]),
+              0.5 * (m[1] + m[3]), m[4], 0.5 * (m[5] + m[7]),
+              0.5 * (m[2] + m[6]), 0.5 * (m[5] + m[7]), m[8])
+        ds = svk_pk2(de, mu, lam)
+        a = mm(dh, s)
+        b = mm(f, ds)
+        dp = (a[0] + b[0], a[1] + b[1], a[2] + b[2], a[3] + b[3], a[4] + b[4],
+              a[5] + b[5], a[6] + b[6], a[7] + b[7], a[8] + b[8])
+        store9(dH, i, dh)
+        store9(dQ, i, mm(dp, load9(geo.Ainv, i)))
+
+
+class TangentOperator:
+    """``x -> K x`` (K = -d(mask f)/du on the free DOFs, ``diag_fixed * x`` on fixed DOFs),
+    linearized at ``u``; one product costs about one force evaluation."""
+
+    def __init__(self, model, u, ea=None, diag_fixed=1.0):
+        self.model = model
+        self.phys = model.physics(0.0, ea)
+        n = model.n
+        self.H = np.empty((n, 3, 3))
+        Q = np.empty((n, 3, 3))
+        passes.stress_pass(model.geometry, self.phys, np.ascontiguousarray(u), self.H, Q)
+        self.dH = np.empty((n, 3, 3))
+        self.dQ = np.empty((n, 3, 3))
+        self.out = np.empty((n, 3))
+        self.zero = np.zeros((n, 3))
+        self.loads = Loads(self.zero, model.mask, 0.0, self.zero, False)
+        self.mask = model.mask.ravel()
+        self.fixed = (1.0 - self.mask) * diag_fixed
+        self.products = 0
+
+    def __call__(self, x):
+        m = self.model
+        d = (self.mask * np.ravel(x)).reshape(-1, 3)
+        linearized_stress_pass(m.geometry, self.phys.mu, self.phys.lam, self.H, d, self.dH, self.dQ)
+        passes.force_pass(m.geometry, self.phys, self.loads, 0.0, d, self.zero, self.dH, self.dQ,
+                          self.out)
+        self.products += 1
+        return -self.out.ravel() + self.fixed * np.ravel(x)
+
+
+# --- assembled rows ------------------------------------------------------------------------
+
+@njit(inline="always")
+def _find(nbr, lo, hi, j):
+    """Slot of neighbour j in the sorted CSR row [lo, hi) (-1 if absent)."""
+    end = hi
+    while lo < hi:
+        mid = (lo + hi) // 2
+        if nbr[mid] < j:
+            lo = mid + 1
+        else:
+            hi = mid
+    return lo if lo < end and nbr[lo] == j else -1
+
+
+@njit(**OPTS)
+def _row_blocks(m, geo, ijk, g, gself, H, mu, lam, stab, scratch, touched):
+    """All 3x3 blocks K_mn of row m into scratch[offset(n - m)], flags in touched."""
+    X0, ptr, nbr, w, Ainv = geo
+    scratch[:] = 0.0
+    touched[:] = False
+    mx, my, mz = ijk[m, 0], ijk[m, 1], ijk[m, 2]
+    nrow = ptr[m + 1] - ptr[m]
+    for t in range(nrow + 1):
+        if t == nrow:
+            i = m
+            a0, a1, a2 = gself[m, 0], gself[m, 1], gself[m, 2]
+        else:
+            i = nbr[ptr[m] + t]
+            k = _find(nbr, ptr[i], ptr[i + 1], m)
+            a0, a1, a2 = g[k, 0], g[k, 1], g[k, 2]
+        h = load9(H, i)
+        f = (h[0] + 1.0, h[1], h[2], h[3], h[4] + 1.0, h[5], h[6], h[7], h[8] + 1.0)
+        s = svk_pk2(green_lagrange(h), mu, lam)
+        fa0 = f[0] * a0 + f[1] * a1 + f[2] * a2
+        fa1 = f[3] * a0 + f[4] * a1 + f[5] * a2
+        fa2 = f[6] * a0 + f[7] * a1 + f[8] * a2
+        sa0 = s[0] * a0 + s[1] * a1 + s[2] * a2
+        sa1 = s[3] * a0 + s[4] * a1 + s[5] * a2
+        sa2 = s[6] * a0 + s[7] * a1 + s[8] * a2
+        fft = mm(f, (f[0], f[3], f[6], f[1], f[4], f[7], f[2], f[5], f[8]))
+        ni = ptr[i + 1] - ptr[i]
+        for q in range(ni + 1):
+            if q == ni:
+                nn = i
+                b0, b1, b2 = gself[i, 0], gself[i, 1], gself[i, 2]
+            else:
+                nn = nbr[ptr[i] + q]
+                b0, b1, b2 = g[ptr[i] + q, 0], g[ptr[i] + q, 1], g[ptr[i] + q, 2]
+            o = ((ijk[nn, 2] - mz + 4) * 9 + (ijk[nn, 1] - my + 4)) * 9 + (ijk[nn, 0] - mx + 4)
+            touched[o] = True
+            ab = a0 * b0 + a1 * b1 + a2 * b2
+            asb = sa0 * b0 + sa1 * b1 + sa2 * b2
+            fb0 = f[0] * b0 + f[1] * b1 + f[2] * b2
+            fb1 = f[3] * b0 + f[4] * b1 + f[5] * b2
+            fb2 = f[6] * b0 + f[7] * b1 + f[8] * b2
+            fb = (fb0, fb1, fb2)
+            fa = (fa0, fa1, fa2)
+            for c in range(3):
+                for d in range(3):
+                    val = mu * ab * fft[3 * c + d] + mu * fb[c] * fa[d] + lam * fa[c] * fb[d]
+                    if c == d:
+                        val += asb
+                    scratch[o, 3 * c + d] += val
+        if stab != 0.0:
+            # c sum_j w_ij d_ijm d_ijn over the bonds j of particle i
+            xi0, xi1, xi2 = X0[i, 0], X0[i, 1], X0[i, 2]
+            for kk in range(ptr[i], ptr[i + 1]):
+                j = nbr[kk]
+                r0 = X0[j, 0] - xi0
+                r1 = X0[j, 1] - xi1
+                r2 = X0[j, 2] - xi2
+                alpha = -(a0 * r0 + a1 * r1 + a2 * r2)
+                if j == m:
+                    alpha += 1.0
+                if i == m:
+                    alpha -= 1.0
+                if alpha == 0.0:
+                    continue
+                cw = stab * w[kk] * alpha
+                for q in range(ni + 1):
+                    if q == ni:
+                        nn = i
+                        b0, b1, b2 = gself[i, 0], gself[i, 1], gself[i, 2]
+                    else:
+                        nn = nbr[ptr[i] + q]
+                        b0, b1, b2 = g[ptr[i] + q, 0], g[ptr[i] + q, 1], g[ptr[i] + q, 2]
+                    beta = -(b0 * r0 + b1 * r1 + b2 * r2)
+                    if nn == j:
+                        beta += 1.0
+                    if nn == i:
+                        beta -= 1.0
+                    o = ((ijk[nn, 2] - mz + 4) * 9 + (ijk[nn, 1] - my + 4)) * 9 + (ijk[nn, 0] - mx + 4)
+                    v = cw * beta
+                    scratch[o, 0] += v
+                    scratch[o, 4] += v
+                    scratch[o, 8] += v
+
+
+@njit(parallel=True, **OPTS)
+def _row_counts(geo, ijk, g, gself, H, mu, lam, stab, chunk, counts):
+    n = H.shape[0]
+    nchunks = (n + chunk - 1) // chunk
+    for ch in prange(nchunks):
+        scratch = np.empty((_W * _W * _W, 9))
+        touched = np.empty(_W * _W * _W, dtype=np.bool_)
+        for m in range(ch * chunk, min(n, (ch + 1) * chunk)):
+            _row_blocks(m, geo, ijk, g, gself, H, mu, lam, stab, scratch, touched)
+            c = 0
+            for o in range(_W * _W * _W):
+                if touched[o]:
+                    c += 1
+            counts[m] = c
+
+
+@njit(parallel=True, **OPTS)
+def _row_fill(geo, ijk, g, gself, H, mu, lam, stab, chunk, index, bptr, indptr, indices, data):
+    """Scalar CSR rows 3m+c; columns 3n+d in the order of the lattice offsets (z, y, x):
+    increasing n for an x-fastest box (CSR does not require sorted columns)."""
+    n = H.shape[0]
+    nchunks = (n + chunk - 1) // chunk
+    for ch in prange(nchunks):
+        scratch = np.empty((_W * _W * _W, 9))
+        touched = np.empty(_W * _W * _W, dtype=np.bool_)
+        for m in range(ch * chunk, min(n, (ch + 1) * chunk)):
+            _row_blocks(m, geo, ijk, g, gself, H, mu, lam, stab, scratch, touched)
+            nb = bptr[m + 1] - bptr[m]
+            for c in range(3):
+                indptr[3 * m + c + 1] = 9 * bptr[m] + 3 * nb * (c + 1)
+            q = 0
+            for o in range(_W * _W * _W):
+                if not touched[o]:
+                    continue
+                ox = o % 9 - 4
+                oy = (o // 9) % 9 - 4
+                oz = o // 81 - 4
+                col = index[ijk[m, 0] + ox, ijk[m, 1] + oy, ijk[m, 2] + oz]
+                for c in range(3):
+                    base = 9 * bptr[m] + 3 * nb * c + 3 * q
+                    for d in range(3):
+                        indices[base + d] = 3 * col + d
+                        data[base + d] = scratch[o, 3 * c + d]
+                q += 1
+
+
+@njit(parallel=True, **OPTS)
+def _row_abs_sums(geo, ijk, g, gself, H, mu, lam, stab, chunk, out):
+    n = H.shape[0]
+    nchunks = (n + chunk - 1) // chunk
+    for ch in prange(nchunks):
+        scratch = np.empty((_W * _W * _W, 9))
+        touched = np.empty(_W * _W * _W, dtype=np.bool_)
+        for m in range(ch * chunk, min(n, (ch + 1) * chunk)):
+            _row_blocks(m, geo, ijk, g, gself, H, mu, lam, stab, scratch, touched)
+            for c in range(3):
+                acc = 0.0
+                for o in range(_W * _W * _W):
+                    if touched[o]:
+                        for d in range(3):
+                            acc += abs(scratch[o, 3 * c + d])
+                out[m, c] = acc
+
+
+def _prepare(model, u, ea):
+    if 2 * model.re_factor >= _R + 1:  # |offset| <= 4 needs 2 re < 5 l0
+        raise InputError("re", f"the assembled tangent supports re < 2.5 l0, got {model.re_factor:g}")
+    ijk = lattice_index(model)
+    g, gself = coefficient_vectors(model)
+    n = model.n
+    u = np.zeros((n, 3)) if u is None else np.ascontiguousarray(u, dtype=float)
+    H = np.empty((n, 3, 3))
+    Q = np.empty((n, 3, 3))
+    phys = model.physics(0.0, ea)
+    passes.stress_pass(model.geometry, phys, u, H, Q)
+    return (model.geometry, ijk, g, gself, H, phys.mu, phys.lam, phys.stab_coef)
+
+
+def assemble_tangent(model, u=None, ea=None, chunk=64) -> sp.csr_matrix:
+    """The full tangent ``-df/du`` (all DOFs, no supports) at ``u`` as a CSR matrix, 3n x 3n."""
+    args = _prepare(model, u, ea)
+    n = model.n
+    counts = np.empty(n, np.int64)
+    _row_counts(*args, chunk, counts)
+    bptr = np.zeros(n + 1, np.int64)
+    np.cumsum(counts, out=bptr[1:])
+    nnz = 9 * int(bptr[-1])
+    indptr = np.zeros(3 * n + 1, np.int64)
+    indices = np.empty(nnz, np.int32 if 3 * n < 2**31 else np.int64)
+    data = np.empty(nnz)
+    _row_fill(*args, chunk, model.lattice.index, bptr, indptr, indices, data)
+    K = sp.csr_matrix((data, indices, indptr), shape=(3 * n, 3 * n))
+    K.sort_indices()  # a no-op for an x-fastest box; other numberings give unsorted rows
+    return K
+
+
+def tangent_abs_row_sums(model, u=None, ea=None, chunk=64) -> np.ndarray:
+    """Gershgorin row sums ``sum_j |K_ij|`` (n, 3) of the tangent, without storing it."""
+    args = _prepare(model, u, ea)
+    out = np.empty((model.n, 3))
+    _row_abs_sums(*args, chunk, out)
+    return out
+
+
+def apply_supports(K: sp.spmatrix, mask: np.ndarray, diag_fixed: float) -> sp.csr_matrix:
+    """``D K D + diag_fixed (I - D)`` with D = diag(mask): fixed DOFs decoupled, identity-scaled."""
+    d = mask.ravel().astype(float)
+    D = sp.diags(d)
+    return (D @ K @ D + sp.diags(diag_fixed * (1.0 - d))).tocsr()
+
+
+@njit(parallel=True, **OPTS)
+def _row_diag_blocks(geo, ijk, g, gself, H, mu, lam, stab, chunk, out):
+    n = H.shape[0]
+    nchunks = (n + chunk - 1) // chunk
+    centre = (4 * _W + 4) * _W + 4
+    for ch in prange(nchunks):
+        scratch = np.empty((_W * _W * _W, 9))
+        touched = np.empty(_W * _W * _W, dtype=np.bool_)
+        for m in range(ch * chunk, min(n, (ch + 1) * chunk)):
+            _row_blocks(m, geo, ijk, g, gself, H, mu, lam, stab, scratch, touched)
+            for c in range(3):
+                for d in range(3):
+                    out[m, c, d] = scratch[centre, 3 * c + d]
+
+
+def tangent_diagonal_blocks(model, u=None, ea=None, chunk=64) -> np.ndarray:
+    """The 3x3 diagonal blocks ``K_mm`` (n, 3, 3) of the tangent, without storing it."""
+    args = _prepare(model, u, ea)
+    out = np.empty((model.n, 3, 3))
+    _row_diag_blocks(*args, chunk, out)
+    return out

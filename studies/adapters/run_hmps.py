@@ -1,0 +1,55 @@
+"""A :class:`~continuum.scene.Scene` run by the HMPS particle solver.
+
+Supports, loads and read-outs map onto particles by the rules of :mod:`continuum.scene`;
+the scene's ``fem_supports`` are not used (a dynamic particle run never excites the
+rigid-body modes they remove).
+"""
+import numpy as np
+
+from continuum.scene import Scene
+from hmps.analysis.fields import stresses
+from hmps.analysis.readout import difference, evaluate, region_monitor
+from hmps.setup.model import ParticleModel
+from hmps.static import solve_static
+
+
+def build_model(scene: Scene, re_factor: float = 2.1, weight: str = "eq4", ea: float = 0.0) -> ParticleModel:
+    """Particles of the scene's body at its spacing, with its supports and loads."""
+    model = ParticleModel.box(scene.size, scene.l0, re_factor, scene.material, weight)
+    for k, s in enumerate(scene.supports):
+        model.apply_support(s, f"supports[{k}]")
+    for k, load in enumerate(scene.loads):
+        model.apply_load(load, f"loads[{k}]")
+    model.set_stabilization(ea)
+    return model
+
+
+def displacement_monitor(model: ParticleModel, readout):
+    """The :class:`hmps.kernels.types.Monitor` of a displacement read-out."""
+    mon = region_monitor(model, readout.region, readout.axis)
+    if readout.relative_to is not None:
+        mon = difference(mon, region_monitor(model, readout.relative_to, readout.axis))
+    return mon
+
+
+def read(model: ParticleModel, scene: Scene, u: np.ndarray) -> dict:
+    """All read-outs of the scene for displacement field ``u``."""
+    values, sigma = {}, None
+    for name, r in scene.readouts.items():
+        if r.quantity == "displacement":
+            values[name] = r.scale * evaluate(displacement_monitor(model, r), u)
+        else:
+            sigma = stresses(model, u)["cauchy"] if sigma is None else sigma
+            idx = model.particles_in(r.region, f"read-out {name}")
+            values[name] = float(sigma[idx, r.component[0], r.component[1]].mean())
+    return values
+
+
+def solve(scene: Scene, method: str = "dr", re_factor: float = 2.1, weight: str = "eq4",
+          ea: float = 0.0, **solver_options):
+    """Static solution of ``scene`` by ``method`` (any of :data:`hmps.static.STATIC_METHODS`);
+    returns (read-outs, StaticResult, model)."""
+    model = build_model(scene, re_factor, weight, ea)
+    monitor = displacement_monitor(model, scene.readouts[scene.monitor])
+    result = solve_static(model, monitor, method=method, **solver_options)
+    return read(model, scene, result.u), result, model

@@ -1,0 +1,1 @@
+"""Sensitivity studies: how the influence radius and the solver choice move accuracy and cost."""

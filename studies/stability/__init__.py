@@ -1,0 +1,1 @@
+"""Numerical-stability studies: time-step limit, spurious modes, near-incompressibility, extremes, viscosity."""

@@ -1,0 +1,1 @@
+"""Code verification: manufactured solutions, dynamics against closed forms, the operator's spectrum."""
