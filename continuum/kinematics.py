@@ -24,8 +24,10 @@ def rigid_body_modes(points: np.ndarray) -> np.ndarray:
     return B.reshape(3 * n, 6)
 
 
-def free_rigid_modes(points: np.ndarray, fixed: np.ndarray, rtol: float = 1e-8) -> np.ndarray:
-    """Orthonormal basis (3n, k) of the rigid-body motions that vanish on every fixed DOF.
+def free_rigid_modes(points: np.ndarray, fixed: np.ndarray, constraints: np.ndarray | None = None,
+                     rtol: float = 1e-8) -> np.ndarray:
+    """Orthonormal basis (3n, k) of the rigid-body motions that vanish on every fixed DOF and
+    satisfy the linear constraints ``constraints @ x = 0`` (rows over the 3n DOFs, optional).
 
     ``fixed`` is a boolean mask of the 3n interleaved DOFs.  k = 0 when the supports remove
     all six modes."""
@@ -33,6 +35,10 @@ def free_rigid_modes(points: np.ndarray, fixed: np.ndarray, rtol: float = 1e-8) 
     scale = np.linalg.norm(B, axis=0)
     B = B / scale
     held = B[np.asarray(fixed, dtype=bool).ravel()]
+    if constraints is not None and len(constraints):
+        C = np.asarray(constraints, dtype=float)
+        CB = C @ B
+        held = np.vstack([held, CB / np.maximum(np.linalg.norm(C, axis=1), 1e-300)[:, None]])
     if held.shape[0] == 0:
         null = np.eye(6)
     else:

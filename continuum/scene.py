@@ -12,7 +12,11 @@ own discretization by the rules below (written once, here).
 * :class:`Support`: the listed displacement components (``"xz"`` or ``(0, 2)``) of the
   selected particles / nodes are held at a prescribed value: zero by default, a constant
   3-vector, or a function ``value(X) -> (n, 3)`` of the reference positions ``X (n, 3)``.
-  Nonlinear solvers step the prescribed values with the load factor.
+  Nonlinear solvers step the prescribed values with the load factor.  With
+  ``kind="mean"`` only the *mean* of each listed component over the region is held at
+  zero (particles: the plain mean over the selected particles; FEM: the integral average
+  over the region's elements): a pin through the region's centroid, free to rotate, whose
+  reaction is spread uniformly over the region (well posed, unlike a held line).
 * :class:`Load`: a total force [N] with a ``kind``: ``"volume"`` spread uniformly over the
   material of the region (particles: ``F / n`` each; FEM: body force ``F / V_region``),
   ``"face"`` a uniform traction ``F / A`` over a plane region on the body boundary (FEM
@@ -33,6 +37,7 @@ from .regions import Region, as_region
 
 AXES = "xyz"
 LOAD_KINDS = ("volume", "face", "point")
+SUPPORT_KINDS = ("held", "mean")
 QUANTITIES = ("displacement", "stress")
 
 
@@ -65,15 +70,21 @@ def finite_vector(value, name: str) -> tuple:
 
 @dataclass(frozen=True)
 class Support:
-    """Displacement ``components`` held at ``value`` (None: zero; a 3-vector; or ``f(X) -> (n, 3)``)."""
+    """Displacement ``components`` held at ``value`` (None: zero; a 3-vector; or ``f(X) -> (n, 3)``),
+    or, with ``kind="mean"``, their mean over the region held at zero."""
 
     region: Region
     components: tuple = (0, 1, 2)
     value: object = None
+    kind: str = "held"
 
     def __post_init__(self):
         object.__setattr__(self, "region", as_region(self.region, "support"))
         object.__setattr__(self, "components", parse_components(self.components, "support components"))
+        if self.kind not in SUPPORT_KINDS:
+            raise InputError("support kind", f"choose one of {SUPPORT_KINDS}, got {self.kind!r}")
+        if self.kind == "mean" and self.value is not None:
+            raise InputError("support value", "a mean support holds the mean at zero; it takes no value")
         if self.value is not None and not callable(self.value):
             object.__setattr__(self, "value", finite_vector(self.value, "support value"))
 

@@ -187,4 +187,5 @@ class Stepper:
         if self.reference is None:
             self.reference = m.reference_force()
         ref = self.reference
-        return float(np.linalg.norm(out) / ref) if ref > 0 else float(np.linalg.norm(out))
+        res = float(np.linalg.norm(m.project(out)))
+        return res / ref if ref > 0 else res

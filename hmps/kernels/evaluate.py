@@ -7,13 +7,13 @@ import numpy as np
 
 from .energy import stabilization_energy_density_sum, strain_energy_density_sum
 from .passes import force_pass, stress_pass
-from .types import Loads
+from .types import NO_CONSTRAINTS, Loads
 
 
 def free_loads(n: int) -> Loads:
-    """No load, every DOF free: the Loads of an internal-force evaluation."""
+    """No load, every DOF free, no constraint: the Loads of an internal-force evaluation."""
     z = np.zeros((n, 3))
-    return Loads(z, np.ones((n, 3)), 0.0, z, False)
+    return Loads(z, np.ones((n, 3)), 0.0, z, False, *NO_CONSTRAINTS)
 
 
 def internal_force(model, u: np.ndarray, ea: float | None = None) -> np.ndarray:

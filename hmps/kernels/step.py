@@ -1,11 +1,13 @@
 """The explicit time step: symplectic Euler (eqs. 10-11) around the two force passes.
 
 One step from time t: the fixed DOFs take ``load_scale(t) * u_fixed``, the force of the
-state (u, v) is evaluated (:mod:`hmps.kernels.passes`), then ``v += dt f / rho`` and
-``u += dt v``; the read-out is recorded after the step.
+state (u, v) is evaluated (:mod:`hmps.kernels.passes`) and projected onto the
+mean-displacement constraints (:mod:`hmps.kernels.constraints`), then ``v += dt f / rho``
+and ``u += dt v``; the read-out is recorded after the step.
 """
 from numba import njit, prange
 
+from .constraints import project
 from .passes import force_pass, stress_pass
 from .types import OPTS
 
@@ -48,6 +50,8 @@ def advance(geo, phys, loads, u, v, H, Q, force, t0, dt, nsteps, monitor, histor
             prescribe(u, loads, scale)
         stress_pass(geo, phys, u, H, Q)
         force_pass(geo, phys, loads, scale, u, v, H, Q, force)
+        if loads.c_ptr.shape[0] > 1:  # uniform density: the mass metric is the Euclidean one
+            project(force.reshape(-1), loads.c_ptr, loads.c_dof, loads.c_w, loads.c_w[:0])
         symplectic_update(u, v, force, inv_rho, dt)
         acc = 0.0
         for m in range(monitor.idx.shape[0]):

@@ -27,10 +27,14 @@ Physics = namedtuple("Physics", "mu lam rho viscous_coef stab_coef")
 """Lamé constants, density, viscosity factor ``nu_MPS 2d/(lambda_L n0)`` [1/s per unit weight],
 stabilization factor ``E_a E/(lambda_L n0)`` (see :meth:`hmps.setup.model.ParticleModel.physics`)."""
 
-Loads = namedtuple("Loads", "fext mask ramp_time u_fixed prescribed")
+Loads = namedtuple("Loads", "fext mask ramp_time u_fixed prescribed c_ptr c_dof c_w")
 """External force per unit volume (n,3), free-DOF mask (1 free, 0 fixed) (n,3), load ramp time
-(0: step load), prescribed displacement of the fixed DOFs at full load (n,3), and whether any
-is non-zero (the kernels skip the prescription pass otherwise)."""
+(0: step load), prescribed displacement of the fixed DOFs at full load (n,3), whether any is
+non-zero (the kernels skip the prescription pass otherwise), and the mean-displacement
+constraints in CSR form (see :mod:`hmps.kernels.constraints`; ``c_ptr`` of length 1: none)."""
+
+NO_CONSTRAINTS = (np.zeros(1, np.int64), np.zeros(0, np.int64), np.zeros(0))
+"""``(c_ptr, c_dof, c_w)`` of a model without mean-displacement constraints."""
 
 Monitor = namedtuple("Monitor", "idx comp wt")
 """Read-out ``sum_m wt[m] u[idx[m], comp[m]]`` recorded after every step."""

@@ -37,7 +37,7 @@ def cells_along(length: float, l0: float, what: str) -> int:
         raise InputError("l0", f"particle spacing must be positive, got {l0!r}")
     n = round(length / l0)
     if n < 1 or abs(n * l0 - length) > 1e-9 * max(length, l0):
-        raise InputError(what, f"body edge {length!r} m is not a whole multiple of l0 = {l0!r} m")
+        raise InputError(what, f"length {float(length):.9g} m is not a whole multiple of l0 = {float(l0):.9g} m")
     return n
 
 
@@ -56,10 +56,11 @@ def body_lattice(body: Body, l0: float) -> Lattice:
     body's lower corner) whose centres lie in the body, numbered x-fastest.  Every box and hole
     bound must lie a whole number of cells from the origin."""
     origin = body.lo
-    for axis in range(3):
-        for v in body.breakpoints(axis):
-            cells_along(v - origin[axis], l0, f"box bound {v!r} m on axis {'xyz'[axis]}") \
-                if v != origin[axis] else None
+    if not body.is_box:
+        for axis in range(3):
+            for v in body.breakpoints(axis):
+                if v != origin[axis]:
+                    cells_along(v - origin[axis], l0, f"box bound {v:.9g} m on axis {'xyz'[axis]}")
     full = box_lattice(body.size, l0)
     X = full.X + origin
     keep = body.contains(X) if not body.is_box else np.ones(len(X), dtype=bool)

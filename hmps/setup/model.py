@@ -22,8 +22,9 @@ from continuum.material import STEEL, Material
 from continuum.regions import Region
 from continuum.scene import Load, Support, finite_vector
 
+from ..kernels.constraints import project
 from ..kernels.evaluate import internal_force
-from ..kernels.types import Geometry, Loads, Physics
+from ..kernels.types import NO_CONSTRAINTS, Geometry, Loads, Physics
 from . import neighbors
 from .lattice import Lattice, body_lattice, select
 
@@ -46,6 +47,7 @@ class ParticleModel:
     mask: np.ndarray = field(repr=False)  # 1 free, 0 fixed (n, 3)
     u_fixed: np.ndarray = field(repr=False)  # prescribed displacement of the fixed DOFs at full load (n, 3)
     ea: float = 0.0  # stabilization coefficient E_a in units of E (0: off, the paper's method)
+    mean_constraints: list = field(default_factory=list, repr=False)  # (particle indices, component)
 
     @classmethod
     def box(cls, size, l0: float, re_factor: float = 2.1, material: Material = STEEL,
@@ -116,9 +118,20 @@ class ParticleModel:
         return self.apply_support(Support(region, components, value), name)
 
     def apply_support(self, support: Support, name: str = "support") -> np.ndarray:
-        """Apply a :class:`continuum.scene.Support` to the particles it selects."""
+        """Apply a :class:`continuum.scene.Support` to the particles it selects (a held support
+        fixes their DOFs, a mean support adds one constraint per component)."""
         idx = self.particles_in(support.region, name)
         comps = list(support.components)
+        constrained = self.constrained_dofs()
+        if support.kind == "mean":
+            for c in comps:
+                if np.any(self.mask[idx, c] == 0) or np.any(constrained[idx, c]):
+                    raise InputError(name, f"a mean support on component {'xyz'[c]} shares degrees of freedom "
+                                           "with another support")
+                self.mean_constraints.append((idx.astype(np.int64), c))
+            return idx
+        if np.any(constrained[np.ix_(idx, comps)]):
+            raise InputError(name, "holds degrees of freedom that a mean support constrains")
         self.mask[np.ix_(idx, comps)] = 0.0
         self.u_fixed[np.ix_(idx, comps)] = support.values_at(self.X0[idx], name)[:, comps]
         return idx
@@ -185,6 +198,31 @@ class ParticleModel:
         m = self.material
         return Physics(m.mu, m.lam, m.rho, self.viscosity_coefficient(nu_mps), self.stabilization_coefficient(ea))
 
+    def constrained_dofs(self) -> np.ndarray:
+        """Boolean (n, 3): the DOFs in a mean-displacement constraint."""
+        out = np.zeros((self.n, 3), dtype=bool)
+        for idx, c in self.mean_constraints:
+            out[idx, c] = True
+        return out
+
+    def constraint_arrays(self):
+        """``(c_ptr, c_dof, c_w)``: the mean constraints in CSR form over flat DOFs 3 i + c."""
+        if not self.mean_constraints:
+            return NO_CONSTRAINTS
+        sizes = [len(idx) for idx, _ in self.mean_constraints]
+        c_ptr = np.concatenate([[0], np.cumsum(sizes)]).astype(np.int64)
+        c_dof = np.concatenate([3 * idx + c for idx, c in self.mean_constraints]).astype(np.int64)
+        c_w = np.concatenate([np.full(len(idx), 1.0 / len(idx)) for idx, _ in self.mean_constraints])
+        return c_ptr, c_dof, c_w
+
+    def constraint_matrix(self) -> np.ndarray:
+        """The constraints as rows of a dense (m, 3n) matrix (small m: for checks, not for kernels)."""
+        c_ptr, c_dof, c_w = self.constraint_arrays()
+        C = np.zeros((len(c_ptr) - 1, 3 * self.n))
+        for k in range(len(c_ptr) - 1):
+            C[k, c_dof[c_ptr[k]:c_ptr[k + 1]]] = c_w[c_ptr[k]:c_ptr[k + 1]]
+        return C
+
     @property
     def prescribed(self) -> bool:
         """True if a support prescribes a non-zero displacement."""
@@ -193,7 +231,7 @@ class ParticleModel:
     def loads(self, ramp_time: float = 0.0) -> Loads:
         if not (math.isfinite(ramp_time) and ramp_time >= 0):
             raise InputError("ramp_time", f"must be >= 0, got {ramp_time!r}")
-        return Loads(self.fext, self.mask, float(ramp_time), self.u_fixed, self.prescribed)
+        return Loads(self.fext, self.mask, float(ramp_time), self.u_fixed, self.prescribed, *self.constraint_arrays())
 
     def applied_force(self) -> np.ndarray:
         """Total external force [N] on the free DOFs (sum over particles), at full load."""
@@ -210,21 +248,30 @@ class ParticleModel:
         out = self.fext * self.mask
         if self.prescribed:
             out = out + self.mask * internal_force(self, self.initial_state(), ea)
-        return float(np.linalg.norm(out))
+        return float(np.linalg.norm(self.project(out)))
+
+    def project(self, x: np.ndarray) -> np.ndarray:
+        """A copy of the force-like field ``x`` (n, 3 or flat) with the part the mean constraints
+        carry (their reactions) removed: its orthogonal projection onto the constraint set."""
+        out = np.array(x, dtype=float).ravel()
+        if self.mean_constraints:
+            project(out, *self.constraint_arrays(), np.zeros(0))
+        return out.reshape(np.shape(x))
 
     # --- well-posedness ------------------------------------------------------------------
     def check_static_problem(self):
         """InputError unless the model is a well-posed static problem: something drives it (a
         load on free DOFs or a prescribed displacement), and no rigid-body motion that the
         supports leave free carries part of the load (no equilibrium would exist)."""
-        free_load = (self.fext * self.mask).ravel()
-        if not (np.any(free_load) or self.prescribed):
+        free_load = self.project(self.fext * self.mask).ravel()
+        driving = np.linalg.norm(free_load) > 1e-12 * np.linalg.norm(self.fext)
+        if not (driving or self.prescribed):
             if np.any(self.fext):
                 raise InputError("loads", "every loaded degree of freedom is held by a support: the load lies "
                                           "wholly on the supports and drives nothing")
             raise InputError("loads", "the model carries no load and prescribes no displacement")
-        Q = free_rigid_modes(self.X0, self.mask.ravel() == 0)
-        if Q.shape[1] and np.any(free_load):
+        Q = free_rigid_modes(self.X0, self.mask.ravel() == 0, self.constraint_matrix())
+        if Q.shape[1] and driving:
             driven = np.linalg.norm(Q.T @ free_load) / np.linalg.norm(free_load)
             if driven > 1e-8:
                 names = describe_modes(Q, self.X0)

@@ -26,6 +26,7 @@ from continuum.errors import InputError, NotConvergedError
 from ..kernels import energy, passes
 from ..kernels.evaluate import displacement_gradients
 from ..kernels.types import Loads, evaluate
+from ..kernels.constraints import project
 from .krylov import pcg, pminres
 from .preconditioners import build_preconditioner
 from .result import notify
@@ -46,7 +47,7 @@ class Equilibrium:
         self.phys = model.physics(0.0, ea)
         self.fext = (model.fext * model.mask).ravel()
         self.fref = model.reference_force(ea)
-        self.loads = Loads(model.fext, model.mask, 0.0, model.u_fixed, model.prescribed)
+        self.loads = model.loads(0.0)
         n = model.n
         self.H = np.empty((n, 3, 3))
         self.Q = np.empty((n, 3, 3))
@@ -64,8 +65,21 @@ class Equilibrium:
         if phys.stab_coef != 0.0:
             e += energy.stabilization_energy_density_sum(m.geometry, U, self.H, phys.stab_coef)
         self.evaluations += 1
-        r = self.out.ravel().copy()
+        r = self.project(self.out.ravel().copy())
         return r, e - load_factor * float(self.fext @ u), np.linalg.norm(r) / self.fref
+
+    def project(self, x):
+        """``x`` (flat, in place) projected onto the mean-displacement constraints (orthogonally)."""
+        if self.model.mean_constraints:
+            project(x, self.loads.c_ptr, self.loads.c_dof, self.loads.c_w, np.zeros(0))
+        return x
+
+    def constrained(self, op):
+        """The operator ``x -> P op(P x)`` (``op`` itself without constraints): the tangent and the
+        preconditioner restricted to the constraint set, as projected CG needs them."""
+        if not self.model.mean_constraints:
+            return op
+        return lambda x: self.project(np.array(op(self.project(np.array(x, dtype=float))), dtype=float))
 
     def prescribe(self, u, load_factor):
         """The flat state ``u`` with its fixed DOFs at ``load_factor * u_fixed`` (in place)."""
@@ -132,6 +146,7 @@ def newton_krylov(model, monitor, load_steps: int = 1, tol_res: float = 1e-8,
     ea = model.ea if ea is None else ea
     eq = Equilibrium(model, ea)
     M, pinfo = build_preconditioner(model, preconditioner, ea=ea, amg_options=amg_options)
+    M = eq.constrained(M)
     diag_fixed = pinfo.get("diag_fixed", 1.0)
     setup_products = pinfo.get("setup_products", 0)
     n = model.n
@@ -170,7 +185,7 @@ def newton_krylov(model, monitor, load_steps: int = 1, tol_res: float = 1e-8,
             rtol = forcing_term(res, res_prev, tol, eta_max)
             res_prev = res
             try:
-                du, k = solve(A, r, rtol)
+                du, k = solve(eq.constrained(A), r, rtol)
             except NotConvergedError as e:
                 jmin = min_det_f(model, u)
                 raise NotConvergedError(

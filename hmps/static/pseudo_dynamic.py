@@ -34,6 +34,7 @@ from numba import njit, prange
 from continuum.errors import InputError, NotConvergedError
 
 from ..kernels import passes
+from ..kernels.constraints import project
 from ..kernels.evaluate import internal_force
 from ..kernels.types import OPTS, evaluate
 from .result import notify
@@ -97,7 +98,11 @@ def relax(geo, phys, loads, u, v, H, Q, force, acc, acc_prev, mass, minv, dt, ns
     for s in range(nsteps):
         passes.stress_pass(geo, phys, u, H, Q)
         passes.force_pass(geo, phys, loads, 1.0, u, v, H, Q, force)
+        if loads.c_ptr.shape[0] > 1:  # residual without the reactions, then the constrained acceleration
+            project(force.reshape(-1), loads.c_ptr, loads.c_dof, loads.c_w, loads.c_w[:0])
         _accel(force, minv, acc)
+        if loads.c_ptr.shape[0] > 1:
+            project(acc.reshape(-1), loads.c_ptr, loads.c_dof, loads.c_w, minv.reshape(-1))
         r2 = 0.0
         for i in range(force.shape[0]):
             for k in range(3):
@@ -197,7 +202,8 @@ def pseudo_dynamic(model, monitor, mode, mass="gershgorin", dt=None, mass_safety
         notify(progress, method="adr" if mode == MODE_ADR else "kd", steps=int(state[0]), budget=max_steps,
                change=change, residual=math.sqrt(state[4]) / fref)
         if change <= tol_u and math.sqrt(state[4]) / fref <= tol_res:
-            residual = float(np.linalg.norm(model.mask * (internal_force(model, u, ea) + model.fext)) / fref)
+            residual = float(np.linalg.norm(model.project(model.mask * (internal_force(model, u, ea) + model.fext)))
+                             / fref)
             if residual <= tol_res:
                 break
     steps = int(state[0])

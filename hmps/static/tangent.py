@@ -31,7 +31,7 @@ from continuum.errors import InputError
 
 from ..kernels import passes
 from ..kernels.tensor3 import green_lagrange, load9, mm, store9, svk_pk2
-from ..kernels.types import OPTS, Loads
+from ..kernels.types import NO_CONSTRAINTS, OPTS, Loads
 
 _R = 4  # max lattice offset of a coupled pair (|r_mn| < 2 re needs re < 2.5 l0)
 _W = 2 * _R + 1
@@ -99,7 +99,7 @@ class TangentOperator:
         self.dQ = np.empty((n, 3, 3))
         self.out = np.empty((n, 3))
         self.zero = np.zeros((n, 3))
-        self.loads = Loads(self.zero, model.mask, 0.0, self.zero, False)
+        self.loads = Loads(self.zero, model.mask, 0.0, self.zero, False, *NO_CONSTRAINTS)
         self.mask = model.mask.ravel()
         self.fixed = (1.0 - self.mask) * diag_fixed
         self.products = 0
