@@ -20,7 +20,9 @@ own discretization by the rules below (written once, here).
 * :class:`Load`: a total force [N] with a ``kind``: ``"volume"`` spread uniformly over the
   material of the region (particles: ``F / n`` each; FEM: body force ``F / V_region``),
   ``"face"`` a uniform traction ``F / A`` over a plane region on the body boundary (FEM
-  only), ``"point"`` the whole force on the node nearest the region's centre (FEM only;
+  only), ``"plane"`` a uniform traction over a plane region anywhere in the body
+  (particles: the ones whose centres lie on the plane, ``F / n`` each; FEM: the facets in
+  the plane), ``"point"`` the whole force on the node nearest the region's centre (FEM only;
   mesh-dependent, for orientation, never a converged reference).
 * :class:`Readout`: the mean of a displacement component over a region (minus that over
   ``relative_to``), or the mean Cauchy stress component ``(a, b)`` (particles: plain mean
@@ -36,7 +38,7 @@ from .material import STEEL, Material
 from .regions import Region, as_region
 
 AXES = "xyz"
-LOAD_KINDS = ("volume", "face", "point")
+LOAD_KINDS = ("volume", "face", "plane", "point")
 SUPPORT_KINDS = ("held", "mean")
 QUANTITIES = ("displacement", "stress")
 

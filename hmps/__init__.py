@@ -9,7 +9,9 @@ Layers (each imports only the ones above it and :mod:`continuum`):
 * :mod:`hmps.analysis` - read-outs, stress fields and ``.vtu``, modal analysis
 
 (:mod:`hmps.kernels` sits below :mod:`hmps.setup`: the model builds the kernels' data.)
+Compiled kernels are cached per version of these sources (:mod:`hmps._numba_cache`).
 """
+from . import _numba_cache  # noqa: F401  (before any kernel module: sets Numba's cache folder)
 from continuum.errors import DivergenceError, InputError, NotConvergedError
 from continuum.material import STEEL, Material
 from continuum.regions import Region, slab

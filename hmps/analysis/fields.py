@@ -1,7 +1,8 @@
 """Stress recovery per particle and particle fields written to ``.vtu`` (meshio).
 
-PK2 ``S`` (eq. 7), Cauchy ``sigma = F S F^T / det F`` and the von Mises stress of the
-Cauchy stress (the law of :mod:`continuum.material`).  Computed only when asked for.
+PK2 ``S`` (eq. 7, each particle with its own material's constants), Cauchy
+``sigma = F S F^T / det F`` and the von Mises stress of the Cauchy stress (the law of
+:mod:`continuum.material`).  Computed only when asked for.
 """
 import os
 import tempfile
@@ -17,10 +18,11 @@ from ..setup.model import ParticleModel
 
 def stresses(model: ParticleModel, u: np.ndarray) -> dict:
     """Per-particle PK2, Cauchy (n, 3, 3), von Mises (n,) stress and det F of displacement ``u``."""
-    m = model.material
     H = displacement_gradients(model, u)
     F = H + np.eye(3)
-    S = svk_pk2(green_lagrange(H), m.mu, m.lam)
+    mu = model.material_values("mu")[:, None, None]
+    lam = model.material_values("lam")[:, None, None]
+    S = svk_pk2(green_lagrange(H), mu, lam)
     sigma = cauchy(F, S)
     return {"pk2": S, "cauchy": sigma, "von_mises": von_mises(sigma), "det_F": np.linalg.det(F)}
 

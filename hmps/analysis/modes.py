@@ -1,8 +1,9 @@
 """Modal analysis of the linearized HMPS system, and its spurious (zero-energy) modes.
 
-Free vibration about the reference state: ``rho V u'' = -V K u`` on the free DOFs, with
+Free vibration about the reference state: ``rho_i V u'' = -V K u`` on the free DOFs, with
 ``K = -df/du`` the tangent of :mod:`hmps.static.tangent` (force per unit volume, so the lumped
-particle mass rho V cancels the volume): ``w^2`` are the eigenvalues of ``K_ff / rho``.
+particle mass rho_i V cancels the volume): ``w^2`` are the eigenvalues of ``K_ff x = w^2 M x``,
+``M`` the diagonal of the particle densities, solved as the symmetric ``M^-1/2 K_ff M^-1/2``.
 Small models (up to :data:`DENSE_MAX` free DOFs) are solved densely (all modes), larger
 ones by ``eigsh`` in shift-invert mode about a small negative shift (a free body's rigid
 modes make ``K`` singular).  The assembled tangent needs re < 2.5 l0; above it the dense
@@ -55,12 +56,25 @@ def _restrict(K, free):
     return K[free][:, free] if sp.issparse(K) else K[np.ix_(free, free)]
 
 
+def free_masses(model: ParticleModel) -> np.ndarray:
+    """The density of each free DOF's particle (n_free,): the diagonal of M."""
+    return np.repeat(model.density, 3)[free_dofs(model)]
+
+
+def _mass_scaled(K, s):
+    """``diag(s) K diag(s)`` (sparse or dense)."""
+    if sp.issparse(K):
+        D = sp.diags(s)
+        return (D @ K @ D).tocsr()
+    return s[:, None] * K * s[None, :]
+
+
 def eigenmodes(model: ParticleModel, k: int | None = 12, ea: float | None = None):
-    """The ``k`` lowest (w^2 [rad^2/s^2], modes (n_free, k)) of the free DOFs, ascending
-    (``k=None``: all of them, dense models only)."""
+    """The ``k`` lowest (w^2 [rad^2/s^2], modes (n_free, k), unit columns) of ``K x = w^2 M x``
+    on the free DOFs, ascending (``k=None``: all of them, dense models only)."""
     free = free_dofs(model)
-    K = _restrict(tangent_matrix(model, ea), free)
-    rho = model.material.rho
+    s = 1.0 / np.sqrt(free_masses(model))
+    K = _mass_scaled(_restrict(tangent_matrix(model, ea), free), s)
     if k is None and free.size <= DENSE_MAX:
         k = free.size
     if not (k is not None and 0 < k <= free.size and (k < free.size or free.size <= DENSE_MAX)):
@@ -73,7 +87,8 @@ def eigenmodes(model: ParticleModel, k: int | None = 12, ea: float | None = None
         lam, X = eigsh(sp.csc_matrix(K), k=k, sigma=-1e-6 * scale, which="LM")
         order = np.argsort(lam)
         lam, X = lam[order], X[:, order]
-    return lam / rho, X
+    X = s[:, None] * X  # modes of K x = w^2 M x
+    return lam, X / np.linalg.norm(X, axis=0)
 
 
 def frequencies(model: ParticleModel, k: int = 12, ea: float | None = None) -> np.ndarray:
@@ -91,12 +106,13 @@ def classify_modes(model: ParticleModel, k: int = 40, ea: float | None = None) -
     w2, X = eigenmodes(model, k, ea)
     free = free_dofs(model)
     Kf = lattice_stiffness(model)[free][:, free].tocsc()
-    rho = model.material.rho
-    scale = float(Kf.diagonal().max()) / rho  # the order of the largest w^2 of the body
-    w2_fem = eigsh(Kf, k=12, sigma=-1e-6 * rho * scale, which="LM",
-                   return_eigenvectors=False) / rho
+    mass = free_masses(model)
+    Kfs = _mass_scaled(Kf, 1.0 / np.sqrt(mass)).tocsc()
+    scale = float(Kfs.diagonal().max())  # the order of the largest w^2 of the body
+    w2_fem = eigsh(Kfs, k=12, sigma=-1e-6 * scale, which="LM", return_eigenvectors=False)
     f_fem = float(np.sqrt(np.sort(w2_fem[w2_fem > RIGID_TOL * scale])[0]) / (2 * np.pi))
-    ratio = w2 * rho / np.einsum("ij,ij->j", X, Kf @ X)  # columns of X have unit norm
+    # x.K x / x.K_fem x with x.K x = w^2 x.M x
+    ratio = w2 * np.einsum("ij,ij->j", X, mass[:, None] * X) / np.einsum("ij,ij->j", X, Kf @ X)
     f = np.sqrt(np.clip(w2, 0.0, None)) / (2 * np.pi)
     kind = np.where(w2 < RIGID_TOL * scale, "rigid",
                     np.where(ratio < SPURIOUS_ENERGY_RATIO, "spurious", "physical"))

@@ -1,9 +1,10 @@
 """Explicit time integration of a :class:`~hmps.setup.model.ParticleModel` (symplectic Euler, eqs. 10-11).
 
 ``Stepper`` owns the state (u, v, t) and the work arrays, advances in chunks through the
-step kernel (:func:`hmps.kernels.step.advance`), checks the state's health between chunks
-(non-finite state, runaway energy, inverted particles) and gives the energies of the
-state.  The fixed DOFs follow the prescribed displacements times the load factor.
+step kernel (:func:`hmps.kernels.step.advance`, on the model's kernel layout), checks the
+state's health between chunks (non-finite state, runaway energy, inverted particles) and
+gives the energies of the state (per-particle masses and material).  The fixed DOFs follow
+the prescribed displacements times the load factor.
 """
 from contextlib import contextmanager
 import math
@@ -15,6 +16,8 @@ import numpy as np
 from continuum.errors import DivergenceError, InputError
 
 from ..kernels import energy, passes, step
+from ..kernels.layout import check_uniform_per_label
+from ..kernels.twopass import make_work
 from ..kernels.types import Monitor
 from ..setup.model import ParticleModel
 from .limit import critical_time_step
@@ -59,13 +62,15 @@ class Stepper:
         self.model, self.dt, self.nu_mps = model, float(dt), nu_mps
         self.phys = model.physics(nu_mps)
         self.loads = model.loads(ramp_time)
+        self.layout = model.kernel_layout()
+        check_uniform_per_label(self.layout, self.phys.stab_coef, "stab_coef")
         self.monitor = monitor
         n = model.n
         self.u = model.initial_state(step.load_scale(0.0, self.loads.ramp_time))
         self.v = np.zeros((n, 3))
         self.H = np.zeros((n, 3, 3))
-        self.Q = np.zeros((n, 3, 3))
-        self.force = np.zeros((n, 3))
+        self.Q = np.zeros((n, 3, 3))  # work array of energies() and residual()
+        self.work = make_work(n)  # the step kernel's work arrays
         self.t = 0.0
         self.steps = 0
         self.wall = 0.0
@@ -81,8 +86,8 @@ class Stepper:
             self.energy_in = self._initial_energy()
         t0 = time.perf_counter()
         with kernel_threads(self.model):
-            step.advance(self.model.geometry, self.phys, self.loads, self.u, self.v, self.H,
-                            self.Q, self.force, self.t, self.dt, nsteps, self.monitor, history)
+            step.advance(self.layout, self.phys, self.loads, self.u, self.v, self.H,
+                         self.work, self.t, self.dt, nsteps, self.monitor, history)
         self.wall += time.perf_counter() - t0
         self.steps += nsteps
         self.t = self.steps * self.dt
@@ -102,7 +107,8 @@ class Stepper:
         return e["kinetic"] + e["strain"] + e["stabilization"]
 
     def kinetic_energy(self) -> float:
-        return 0.5 * self.model.material.rho * self.model.volume * float(np.sum(self.v ** 2))
+        """(1/2) V sum_i rho_i |v_i|^2 [J]."""
+        return 0.5 * self.model.volume * float(np.sum(self.phys.rho * np.sum(self.v ** 2, axis=1)))
 
     def load_work(self) -> float:
         """``scale f_ext . u`` [J]: the work of the current load (exact for a load held constant)."""
@@ -165,13 +171,13 @@ class Stepper:
                            self.H, self.Q, force)
         V = m.volume
         e = {
-            "kinetic": 0.5 * m.material.rho * V * float(np.sum(self.v ** 2)),
-            "strain": V * energy.strain_energy_density_sum(self.H, m.material.mu, m.material.lam),
+            "kinetic": self.kinetic_energy(),
+            "strain": V * energy.strain_energy_density_sum(self.H, self.phys.mu, self.phys.lam),
             "stabilization": 0.0,
             "load_work": self.load_scale * V * float(np.sum(self.loads.fext * self.loads.mask * self.u)),
             "shadow": 0.5 * self.dt * V * float(np.sum(self.v * force)),
         }
-        if self.phys.stab_coef:
+        if np.any(self.phys.stab_coef):
             e["stabilization"] = V * energy.stabilization_energy_density_sum(
                 m.geometry, self.u, self.H, self.phys.stab_coef)
         return e

@@ -1,7 +1,8 @@
 """Time step of the explicit integrator: the CFL-type default and an estimate of the
 discrete stability limit (the measured limit is :mod:`hmps.dynamics.probe`).
 
-* Default ``dt = C l0 / c`` with the P-wave speed ``c = sqrt((lam + 2 mu)/rho)``.
+* Default ``dt = C l0 / c`` with the P-wave speed ``c = sqrt((lam + 2 mu)/rho)`` (the
+  fastest over the model's materials).
   ``DEFAULT_COURANT = 0.5`` is well below the limit estimated by ``critical_time_step``
   for a 10^3 block with eq. (4) weights and nu = 0.3: ``dt_crit c / l0`` = 1.11, 1.18,
   1.49, 1.71, 2.05, 2.33 at re/l0 = 2.0, 2.1, 2.5, 3.0, 3.5, 4.0 (the least-squares
@@ -10,7 +11,8 @@ discrete stability limit (the measured limit is :mod:`hmps.dynamics.probe`).
   (re = 2.1 and 3.0, E_a/E = 0, 0.1, 1; ``tests/test_stability.py`` keeps this true).
 * The limit itself: symplectic Euler on ``x'' = -w^2 x - g x'`` is stable while
   ``dt^2 w^2 / 4 + dt g / 2 < 1``.  ``w_max^2`` is the largest eigenvalue of the
-  linearized, mass-scaled internal force on the free DOFs (Lanczos, scipy's ``eigsh``,
+  linearized, mass-scaled internal force ``-(1/rho_i) df/du`` on the free DOFs (each DOF
+  divided by its particle's density; Lanczos, scipy's ``eigsh``,
   on matrix-free central differences of the force kernel), ``g`` a Gershgorin bound of
   the MPS viscosity operator (eq. 12).
 """
@@ -26,24 +28,27 @@ DEFAULT_COURANT = 0.5
 
 
 def cfl_time_step(model: ParticleModel, courant: float = DEFAULT_COURANT) -> float:
-    """``courant * l0 / c`` with the P-wave speed c."""
-    return courant * model.l0 / model.material.p_wave_speed
+    """``courant * l0 / c`` with the fastest P-wave speed c of the model's materials."""
+    return courant * model.l0 / model.p_wave_speed
 
 
 def max_elastic_frequency_sq(model: ParticleModel, u=None, tol: float = 1e-4) -> float:
-    """Largest eigenvalue of ``-(1/rho) df/du`` on the free DOFs (rad^2/s^2), linearized at ``u``."""
+    """Largest eigenvalue of ``-(1/rho) df/du`` on the free DOFs (rad^2/s^2), linearized at ``u``
+    (``rho`` the density of each DOF's particle), as the symmetric operator
+    ``-rho^-1/2 df/du rho^-1/2`` (the same eigenvalues) that Lanczos needs."""
     n = model.n
     u0 = np.zeros((n, 3)) if u is None else np.asarray(u, dtype=float)
     mask = model.mask.ravel()
+    s = 1.0 / np.sqrt(np.repeat(model.density, 3))
     # perturbation size: a strain of ~1e-7, far inside the linear range and far above round-off
     eps = 1e-7 * model.l0
 
     def matvec(x):
-        d = (mask * np.ravel(x)).reshape(n, 3)
+        d = (mask * s * np.ravel(x)).reshape(n, 3)
         scale = eps / max(np.abs(d).max(), 1e-300)
         fp = internal_force(model, u0 + scale * d)
         fm = internal_force(model, u0 - scale * d)
-        return -mask * ((fp - fm).ravel() / (2 * scale)) / model.material.rho
+        return -mask * s * ((fp - fm).ravel() / (2 * scale))
 
     op = LinearOperator((3 * n, 3 * n), matvec=matvec, dtype=float)
     rng = np.random.default_rng(0)

@@ -41,6 +41,6 @@ def stored_energy_density(model, u: np.ndarray, H: np.ndarray, ea: float | None 
     """sum_i psi_i + stabilization energy density of ``u`` with its gradients ``H`` (times V for joules)."""
     phys = model.physics(0.0, ea)
     e = strain_energy_density_sum(H, phys.mu, phys.lam)
-    if phys.stab_coef != 0.0:
+    if np.any(phys.stab_coef):
         e += stabilization_energy_density_sum(model.geometry, u, H, phys.stab_coef)
     return e

@@ -9,6 +9,8 @@ Conventions (written once, used everywhere in ``hmps``):
   with the displacement gradient ``H = F - I``, which keeps full precision for the tiny
   strains (~1e-8) of the bending cases: ``F - I = [sum_j w (u_j - u_i) (x) r0_ij] A^-1``
   is exact because ``sum_j w r0 (x) r0 A^-1 = I``.
+* Material constants are per particle (:data:`Physics`); a body of several materials is a
+  particle set whose constants change from particle to particle.
 * Forces are per unit (reference) volume.  ``Q_i = F_i S_i A_i^-1`` so that eq. (9) reads
   ``f_i = sum_j w_ij (Q_i + Q_j) r0_ij``.
 * 3x3 matrices inside loops are row-major 9-tuples (registers, no allocation).
@@ -24,8 +26,13 @@ Geometry = namedtuple("Geometry", "X0 ptr nbr w Ainv")
 """Reference positions (n,3), CSR row pointers, neighbours, weights, inverse shape matrices (n,3,3)."""
 
 Physics = namedtuple("Physics", "mu lam rho viscous_coef stab_coef")
-"""Lamé constants, density, viscosity factor ``nu_MPS 2d/(lambda_L n0)`` [1/s per unit weight],
-stabilization factor ``E_a E/(lambda_L n0)`` (see :meth:`hmps.setup.model.ParticleModel.physics`)."""
+"""Per-particle material: Lamé constants ``mu``, ``lam``, density ``rho`` and stabilization
+factor ``stab_coef`` ``c_i = E_a E_i/(lambda_L n0)``, float64 arrays of shape (n,); the viscosity
+factor ``viscous_coef`` ``nu_MPS 2d/(lambda_L n0)`` [1/s per unit weight] is one scalar (the
+viscous force on i is ``rho_i viscous_coef sum_j w (v_j - v_i)``).  The stabilization energy is
+``(1/2) sum_i c_i sum_j w_ij |z_ij|^2``.  The step kernel assumes ``stab_coef`` constant over
+each material label of its layout (:mod:`hmps.kernels.layout`); built by
+:meth:`hmps.setup.model.ParticleModel.physics`."""
 
 Loads = namedtuple("Loads", "fext mask ramp_time u_fixed prescribed c_ptr c_dof c_w")
 """External force per unit volume (n,3), free-DOF mask (1 free, 0 fixed) (n,3), load ramp time

@@ -5,7 +5,10 @@
     model.add_force(slab(0, 0.039, 0.04), (5000.0, 0, 0))
 
 ``ParticleModel`` only holds arrays and the constants derived from them (the kernels'
-:class:`~hmps.kernels.types.Physics` and :class:`~hmps.kernels.types.Loads`); the physics
+:class:`~hmps.kernels.types.Physics` and :class:`~hmps.kernels.types.Loads`, the step
+kernel's :class:`~hmps.kernels.layout.Layout`), including the material of every particle
+(a body of several materials, :class:`continuum.body.Body`, gives each particle the
+material of its box: ``materials`` and ``material_id``); the physics
 lives in :mod:`hmps.kernels`, time integration in :mod:`hmps.dynamics`, static solvers in
 :mod:`hmps.static`.  It also checks that a static problem is well posed before a solver
 starts (:meth:`ParticleModel.check_static_problem`).
@@ -24,6 +27,7 @@ from continuum.scene import Load, Support, finite_vector
 
 from ..kernels.constraints import project
 from ..kernels.evaluate import internal_force
+from ..kernels.layout import Layout, build_layout
 from ..kernels.types import NO_CONSTRAINTS, Geometry, Loads, Physics
 from . import neighbors
 from .lattice import Lattice, body_lattice, select
@@ -38,7 +42,7 @@ class ParticleModel:
     lattice: Lattice
     l0: float
     re_factor: float
-    material: Material
+    material: Material  # the body's default material (the material of a homogeneous body)
     weight_kind: str
     geometry: Geometry
     n0: float
@@ -48,6 +52,19 @@ class ParticleModel:
     u_fixed: np.ndarray = field(repr=False)  # prescribed displacement of the fixed DOFs at full load (n, 3)
     ea: float = 0.0  # stabilization coefficient E_a in units of E (0: off, the paper's method)
     mean_constraints: list = field(default_factory=list, repr=False)  # (particle indices, component)
+    materials: tuple = ()  # the distinct materials of the particles (empty: (material,))
+    material_id: np.ndarray = field(default=None, repr=False)  # index into materials per particle (n,)
+
+    def __post_init__(self):
+        if not self.materials:
+            self.materials = (self.material,)
+        self.materials = tuple(self.materials)
+        if self.material_id is None:
+            self.material_id = np.zeros(len(self.geometry.X0), dtype=np.int64)
+        self.material_id = np.ascontiguousarray(self.material_id, dtype=np.int64)
+        if self.material_id.shape != (len(self.geometry.X0),) or (
+                len(self.material_id) and not 0 <= self.material_id.min() <= self.material_id.max() < len(self.materials)):
+            raise InputError("materials", "material_id must give every particle an index into materials")
 
     @classmethod
     def box(cls, size, l0: float, re_factor: float = 2.1, material: Material = STEEL,
@@ -57,17 +74,19 @@ class ParticleModel:
 
     @classmethod
     def from_body(cls, body: Body, l0: float, re_factor: float = 2.1, weight: str = "eq4") -> "ParticleModel":
-        """Fill ``body`` (a union of boxes) with particles at spacing ``l0``; ``re = re_factor * l0``."""
+        """Fill ``body`` (a union of boxes) with particles at spacing ``l0``; ``re = re_factor * l0``.
+        Each particle takes the material of its box (:meth:`continuum.body.Body.material_index`)."""
         if weight not in neighbors.WEIGHTS:
             raise InputError("weight", f"unknown weight {weight!r}; choose one of {neighbors.WEIGHTS}")
         if not (math.isfinite(re_factor) and re_factor > 1.0):
             raise InputError("re", f"influence radius must exceed the spacing (re/l0 > 1), got {re_factor!r}")
-        if not body.homogeneous:
-            raise InputError("body", "the particle solver takes one material per body (per-box materials: "
-                                     "not yet supported)")
-        material = body.material
         lat = body_lattice(body, l0)
         X = lat.X
+        # the materials the particles take, in the order of Body.materials()
+        body_materials = body.materials()
+        used, material_id = np.unique(body.material_index(X), return_inverse=True)
+        materials = tuple(body_materials[k] for k in used)
+        material = materials[0] if len(materials) == 1 else body.material
         re = re_factor * l0
         ptr, nbr = neighbors.neighbour_lists(X, re)
         rows = np.repeat(np.arange(len(X)), np.diff(ptr))
@@ -77,7 +96,8 @@ class ParticleModel:
         n0, lam_L = neighbors.interior_constants(l0, re, weight)
         return cls(lattice=lat, l0=l0, re_factor=re_factor, material=material, weight_kind=weight,
                    geometry=Geometry(X, ptr, nbr, w, Ainv), n0=n0, lambda_L=lam_L,
-                   fext=np.zeros_like(X), mask=np.ones_like(X), u_fixed=np.zeros_like(X))
+                   fext=np.zeros_like(X), mask=np.ones_like(X), u_fixed=np.zeros_like(X),
+                   materials=materials, material_id=material_id.ravel().astype(np.int64))
 
     # --- sizes -----------------------------------------------------------------
     @property
@@ -98,6 +118,34 @@ class ParticleModel:
     def volume(self) -> float:
         """Particle volume l0^3."""
         return self.l0 ** 3
+
+    @property
+    def homogeneous(self) -> bool:
+        """True if every particle has the same material."""
+        return len(self.materials) == 1
+
+    def material_values(self, name: str) -> np.ndarray:
+        """A material property (``"E"``, ``"nu"``, ``"rho"``, ``"mu"``, ``"lam"``,
+        ``"p_wave_speed"``) of every particle, shape (n,)."""
+        return np.array([float(getattr(m, name)) for m in self.materials])[self.material_id]
+
+    @property
+    def density(self) -> np.ndarray:
+        """Density of every particle (n,) [kg/m^3]."""
+        return self.material_values("rho")
+
+    @property
+    def p_wave_speed(self) -> float:
+        """The fastest P-wave speed over the model's materials [m/s]."""
+        return max(m.p_wave_speed for m in self.materials)
+
+    def kernel_layout(self) -> Layout:
+        """The step kernel's layout of the particles (:mod:`hmps.kernels.layout`), built once."""
+        cached = getattr(self, "_layout", None)
+        if cached is None or cached[0] is not self.geometry or cached[1] is not self.material_id:
+            cached = (self.geometry, self.material_id, build_layout(self.geometry, self.material_id, self.l0))
+            self._layout = cached
+        return cached[2]
 
     @property
     def pairs(self) -> int:
@@ -144,10 +192,11 @@ class ParticleModel:
         return idx
 
     def apply_load(self, load: Load, name: str = "load") -> np.ndarray:
-        """Apply a :class:`continuum.scene.Load` (kind "volume": spread over its particles)."""
-        if load.kind != "volume":
-            raise InputError(name, f"the particle solver takes volume loads (a total force over the "
-                                   f"particles of a region), got kind {load.kind!r}")
+        """Apply a :class:`continuum.scene.Load` (kinds "volume" and "plane": the total force
+        spread over the particles of the region)."""
+        if load.kind not in ("volume", "plane"):
+            raise InputError(name, f"the particle solver takes volume and plane loads (a total force over "
+                                   f"the particles of a region), got kind {load.kind!r}")
         return self.add_force(load.region, load.force, name)
 
     def add_traction(self, region: Region, traction, area: float, name: str = "load") -> np.ndarray:
@@ -183,20 +232,22 @@ class ParticleModel:
             raise InputError("nu_mps", f"viscosity must be >= 0, got {nu_mps!r}")
         return nu_mps * 2 * DIMENSION / (self.lambda_L * self.n0)
 
-    def stabilization_coefficient(self, ea: float | None = None) -> float:
-        """Factor ``E_a E / (lambda_L n0)`` of the stabilization force (``ea`` None: the model's E_a).
+    def stabilization_coefficient(self, ea: float | None = None) -> np.ndarray:
+        """Factor ``c_i = E_a E_i / (lambda_L n0)`` of the stabilization of every particle, shape
+        (n,) (``ea`` None: the model's E_a, in units of each particle's E).
 
-        The force on particle i is ``c sum_j w_ij (z_ij - z_ji)`` with ``z_ij = u_j - u_i - H_i r0_ij``
-        (:mod:`hmps.kernels.passes`); its energy ``(c/2) sum_i sum_j w_ij |z_ij|^2``."""
+        The energy is ``(1/2) sum_i c_i sum_j w_ij |z_ij|^2`` with ``z_ij = u_j - u_i - H_i r0_ij``;
+        the force on particle i ``sum_j w_ij (c_i z_ij - c_j z_ji)`` (:mod:`hmps.kernels.passes`)."""
         ea = self.ea if ea is None else float(ea)
         if not (math.isfinite(ea) and ea >= 0):
             raise InputError("ea", f"stabilization coefficient must be >= 0, got {ea!r}")
-        return ea * self.material.E / (self.lambda_L * self.n0)
+        return ea * self.material_values("E") / (self.lambda_L * self.n0)
 
     def physics(self, nu_mps: float = 0.0, ea: float | None = None) -> Physics:
-        """The kernels' constants: Lamé, density, viscosity and stabilization factors."""
-        m = self.material
-        return Physics(m.mu, m.lam, m.rho, self.viscosity_coefficient(nu_mps), self.stabilization_coefficient(ea))
+        """The kernels' constants: per-particle Lamé constants, density and stabilization
+        factor (arrays (n,)), and the viscosity factor (a scalar)."""
+        return Physics(self.material_values("mu"), self.material_values("lam"), self.density,
+                       self.viscosity_coefficient(nu_mps), self.stabilization_coefficient(ea))
 
     def constrained_dofs(self) -> np.ndarray:
         """Boolean (n, 3): the DOFs in a mean-displacement constraint."""

@@ -62,7 +62,7 @@ class Equilibrium:
         passes.stress_pass(m.geometry, phys, U, self.H, self.Q)
         passes.force_pass(m.geometry, phys, self.loads, load_factor, U, self.zero, self.H, self.Q, self.out)
         e = energy.strain_energy_density_sum(self.H, phys.mu, phys.lam)
-        if phys.stab_coef != 0.0:
+        if np.any(phys.stab_coef):
             e += energy.stabilization_energy_density_sum(m.geometry, U, self.H, phys.stab_coef)
         self.evaluations += 1
         r = self.project(self.out.ravel().copy())

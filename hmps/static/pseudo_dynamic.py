@@ -171,7 +171,7 @@ def pseudo_dynamic(model, monitor, mode, mass="gershgorin", dt=None, mass_safety
     elif mass == "physical":
         from ..dynamics.limit import critical_time_step
         dt = 0.9 * critical_time_step(model) if dt is None else float(dt)
-        M = np.full((n, 3), model.material.rho)
+        M = np.repeat(phys.rho[:, None], 3, axis=1)  # each particle's density
     else:
         raise InputError("mass", f"choose 'gershgorin' or 'physical', got {mass!r}")
     setup = time.perf_counter() - t_start

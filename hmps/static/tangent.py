@@ -10,11 +10,11 @@ Derivation (conventions of :mod:`hmps.kernels`).  ``H_i = sum_m u_m (x) G_im`` w
 ``f_m = -sum_i P_i G_im`` (P = F S, first Piola-Kirchhoff) and, for St. Venant-Kirchhoff,
 the 3x3 block coupling particles m and n through particle i is (a = G_im, b = G_in)::
 
-    K_mn += (a . S_i b) I + mu (a . b) F F^T + mu (F b) (x) (F a) + lam (F a) (x) (F b)
+    K_mn += (a . S_i b) I + mu_i (a . b) F F^T + mu_i (F b) (x) (F a) + lam_i (F a) (x) (F b)
 
-The stabilization energy ``(c/2) sum_i sum_j w_ij |z_ij|^2`` with
-``z_ij = u_j - u_i - H_i r0_ij`` is quadratic; its Hessian is
-``c sum_ij w_ij d_ij d_ij^T (x) I`` with ``d_ijp = delta_pj - delta_pi - G_ip . r0_ij``.
+(mu_i, lam_i: particle i's Lamé constants).  The stabilization energy
+``(1/2) sum_i c_i sum_j w_ij |z_ij|^2`` with ``z_ij = u_j - u_i - H_i r0_ij`` is quadratic; its
+Hessian is ``sum_ij c_i w_ij d_ij d_ij^T (x) I`` with ``d_ijp = delta_pj - delta_pi - G_ip . r0_ij``.
 
 A particle couples to the particles within 2 re (neighbours of neighbours), ~310 blocks
 a row at re = 2.1 l0 in the interior: the assembled matrix is 8x larger than the force's
@@ -64,18 +64,19 @@ def coefficient_vectors(model):
 
 @njit(parallel=True, **OPTS)
 def linearized_stress_pass(geo, mu, lam, H, du, dH, dQ):
-    """dH_i = H_i(du) and dQ_i = dP_i A_i^-1 with dP = dH S + F (C : sym(F^T dH)) at H."""
+    """dH_i = H_i(du) and dQ_i = dP_i A_i^-1 with dP = dH S + F (C : sym(F^T dH)) at H
+    (``mu``, ``lam`` per particle, (n,))."""
     for i in prange(du.shape[0]):
         dh = passes.displacement_gradient(geo, du, i)
         h = load9(H, i)
         f = (h[0] + 1.0, h[1], h[2], h[3], h[4] + 1.0, h[5], h[6], h[7], h[8] + 1.0)
-        s = svk_pk2(green_lagrange(h), mu, lam)
+        s = svk_pk2(green_lagrange(h), mu[i], lam[i])
         ft = (f[0], f[3], f[6], f[1], f[4], f[7], f[2], f[5], f[8])
         m = mm(ft, dh)
         de = (m[0], 0.5 * (m[1] + m[3]), 0.5 * (m[2] + m[6]),
               0.5 * (m[1] + m[3]), m[4], 0.5 * (m[5] + m[7]),
               0.5 * (m[2] + m[6]), 0.5 * (m[5] + m[7]), m[8])
-        ds = svk_pk2(de, mu, lam)
+        ds = svk_pk2(de, mu[i], lam[i])
         a = mm(dh, s)
         b = mm(f, ds)
         dp = (a[0] + b[0], a[1] + b[1], a[2] + b[2], a[3] + b[3], a[4] + b[4],
@@ -131,7 +132,8 @@ def _find(nbr, lo, hi, j):
 
 @njit(**OPTS)
 def _row_blocks(m, geo, ijk, g, gself, H, mu, lam, stab, scratch, touched):
-    """All 3x3 blocks K_mn of row m into scratch[offset(n - m)], flags in touched."""
+    """All 3x3 blocks K_mn of row m into scratch[offset(n - m)], flags in touched
+    (``mu``, ``lam``, ``stab`` per particle, (n,))."""
     X0, ptr, nbr, w, Ainv = geo
     scratch[:] = 0.0
     touched[:] = False
@@ -147,7 +149,8 @@ def _row_blocks(m, geo, ijk, g, gself, H, mu, lam, stab, scratch, touched):
             a0, a1, a2 = g[k, 0], g[k, 1], g[k, 2]
         h = load9(H, i)
         f = (h[0] + 1.0, h[1], h[2], h[3], h[4] + 1.0, h[5], h[6], h[7], h[8] + 1.0)
-        s = svk_pk2(green_lagrange(h), mu, lam)
+        mui, lami = mu[i], lam[i]
+        s = svk_pk2(green_lagrange(h), mui, lami)
         fa0 = f[0] * a0 + f[1] * a1 + f[2] * a2
         fa1 = f[3] * a0 + f[4] * a1 + f[5] * a2
         fa2 = f[6] * a0 + f[7] * a1 + f[8] * a2
@@ -174,12 +177,13 @@ def _row_blocks(m, geo, ijk, g, gself, H, mu, lam, stab, scratch, touched):
             fa = (fa0, fa1, fa2)
             for c in range(3):
                 for d in range(3):
-                    val = mu * ab * fft[3 * c + d] + mu * fb[c] * fa[d] + lam * fa[c] * fb[d]
+                    val = mui * ab * fft[3 * c + d] + mui * fb[c] * fa[d] + lami * fa[c] * fb[d]
                     if c == d:
                         val += asb
                     scratch[o, 3 * c + d] += val
-        if stab != 0.0:
-            # c sum_j w_ij d_ijm d_ijn over the bonds j of particle i
+        ci = stab[i]
+        if ci != 0.0:
+            # c_i sum_j w_ij d_ijm d_ijn over the bonds j of particle i
             xi0, xi1, xi2 = X0[i, 0], X0[i, 1], X0[i, 2]
             for kk in range(ptr[i], ptr[i + 1]):
                 j = nbr[kk]
@@ -193,7 +197,7 @@ def _row_blocks(m, geo, ijk, g, gself, H, mu, lam, stab, scratch, touched):
                     alpha -= 1.0
                 if alpha == 0.0:
                     continue
-                cw = stab * w[kk] * alpha
+                cw = ci * w[kk] * alpha
                 for q in range(ni + 1):
                     if q == ni:
                         nn = i
