@@ -32,6 +32,9 @@ from continuum.material import STEEL
 from continuum.regions import Region
 from continuum.scene import Load, Support
 from fem_reference import build_model, region_mean, solve_linear, solve_svk
+from fem_reference.solvers import pardiso_available, solver_threads
+
+from .report import provenance
 
 INF = np.inf
 L, B, H = 0.16, 0.02, 0.02
@@ -50,9 +53,9 @@ def cantilever_scene(variant):
     """(supports, loads, read-out region) of the paper's cantilever."""
     if variant == "face":
         tip = slab(L, L)
-        return [Support(slab(-INF, 0.0))], [Load(tip, (0, 0, -P_TIP), "face", "tip")], tip
+        return [Support(slab(-INF, 0.0))], [Load(tip, (0, 0, -P_TIP), "face")], tip
     tip = slab(L - L0, L)
-    return [Support(slab(-INF, 4 * L0))], [Load(tip, (0, 0, -P_TIP), "volume", "tip")], tip
+    return [Support(slab(-INF, 4 * L0))], [Load(tip, (0, 0, -P_TIP), "volume")], tip
 
 
 def linear_run(supports, loads, readout, element):
@@ -91,7 +94,7 @@ def fixed_fixed_study(quick):
     """SVK and linear mid-span deflection of the fixed-fixed beam under 210 kN (HexS2)."""
     mid = slab(L / 2 - L0, L / 2 + L0)
     supports = [Support(slab(-INF, 4 * L0)), Support(slab(L - 4 * L0, INF))]
-    loads = [Load(mid, (0, 0, -P_MID), "volume", "midspan")]
+    loads = [Load(mid, (0, 0, -P_MID), "volume")]
     h0 = 0.008
     levels = (1, 2) if quick else (1, 2, 3)
     rows = {"svk": [], "linear": []}
@@ -130,7 +133,9 @@ def main(argv=None):
     ap.add_argument("--quick", action="store_true", help="coarser meshes, no nonlinear beam")
     args = ap.parse_args(argv)
     t0 = time.perf_counter()
-    report = {"machine": platform.platform(), "processor": platform.processor(), "load_N": P_TIP,
+    report = {"provenance": provenance(), "machine": platform.platform(), "processor": platform.processor(),
+              "direct_solver": "pardiso" if pardiso_available() else "superlu", "pardiso_threads": solver_threads(),
+              "load_N": P_TIP,
               "euler_bernoulli": euler_bernoulli_cantilever(P_TIP, L, B, H, STEEL),
               "timoshenko": timoshenko_cantilever(P_TIP, L, B, H, STEEL)}
     print(f"Euler-Bernoulli {report['euler_bernoulli']:.6e} m, Timoshenko {report['timoshenko']:.6e} m")

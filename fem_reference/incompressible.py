@@ -18,29 +18,41 @@ from skfem import CellBasis
 
 from continuum.errors import InputError
 
-from .assembly import linear_element_matrices
+from .assembly import linear_element_chunks, linear_element_matrices
 from .elements import element_spec, gradients
-from .linear import prescribed, reduced_system, solve_reduced
+from .linear import solve_system
 from .model import FemModel
 
 REDUCED_INTORDER = 3  # scikit-fem intorder 3 -> 2x2x2 Gauss points (see .elements)
 
 
-def sri_stiffness(model: FemModel):
-    """Global SRI stiffness (CSR, all dofs) of a Hex2 model: mu part full, lam part 2x2x2."""
+def _reduced_gradients(model: FemModel):
     if model.element != "hex2":
         raise InputError("element", f"selective reduced integration is set up for hex2, got {model.element!r}")
-    mat = model.material
     reduced = CellBasis(model.mesh, element_spec("hex2").factory(), intorder=REDUCED_INTORDER)
+    return gradients(reduced), reduced.dx
+
+
+def sri_stiffness(model: FemModel):
+    """Global SRI stiffness (CSR, all dofs) of a Hex2 model: mu part full, lam part 2x2x2."""
+    G_r, dx_r = _reduced_gradients(model)
+    mat = model.material
     k_mu = linear_element_matrices(model.G, model.dx, mat.mu, 0.0)
-    k_lam = linear_element_matrices(gradients(reduced), reduced.dx, 0.0, mat.lam)
+    k_lam = linear_element_matrices(G_r, dx_r, 0.0, mat.lam)
     return model.scatter.matrix(k_mu + k_lam)
 
 
+def sri_element_chunks(model: FemModel):
+    """SRI element matrices of a Hex2 model, yielded as ``(slice, k)`` (the two rules chunk alike)."""
+    G_r, dx_r = _reduced_gradients(model)
+    mat = model.material
+    for (s, k_mu), (_, k_lam) in zip(linear_element_chunks(model.G, model.dx, mat.mu, 0.0),
+                                     linear_element_chunks(G_r, dx_r, 0.0, mat.lam)):
+        yield s, k_mu + k_lam
+
+
 def solve_linear_sri(model: FemModel, rtol: float = 1e-8) -> np.ndarray:
-    """Displacement vector (all dofs) of the linear problem with the SRI stiffness."""
-    u = prescribed(model)
-    A, b = reduced_system(model, sri_stiffness(model), model.f_ext, u)
-    x, _ = solve_reduced(model, A, b, rtol=rtol)
-    u[model.free] = x
+    """Displacement vector (all dofs) of the linear problem with the SRI stiffness (assembled into
+    the model's reduced pattern and solved by its direct solver, :func:`.linear.solve_system`)."""
+    u, _, _ = solve_system(model, model.f_ext, "direct", rtol, chunks=sri_element_chunks(model))
     return u

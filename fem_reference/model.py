@@ -15,9 +15,10 @@ from skfem import CellBasis, FacetBasis, LinearForm
 from continuum.errors import InputError
 from continuum.material import Material
 
-from .assembly import Scatter
+from .assembly import ReducedPattern, Scatter
 from .elements import element_spec, gradients, scalar_basis, vector_element_dofs
 from .mesh import REL_TOL, box_mesh, check_aligned, elements_in, facets_in, on_boundary, points_in
+from .ordering import node_order
 from continuum.regions import check_body
 from continuum.scene import Load, Support
 
@@ -31,7 +32,12 @@ def _unit(v, w):
 class FemModel:
     """A meshed scene: mesh, scalar basis, reference gradients, constraints and loads.
 
-    Global dof ``3 s + c`` is displacement component c at scalar dof s (a node).
+    Global dof ``3 s + c`` is displacement component c at scalar dof s (a node).  Built on
+    first use and kept (the linear algebra of every later solve of the model reuses them):
+    ``scatter`` (full-matrix pattern), ``reduced`` (the solvers' reduced block pattern and
+    gather map), ``G_t`` (gradients in the layout of the force contraction) and the
+    per-method solvers of :func:`fem_reference.linear.reduced_solver` (with the PARDISO
+    analysis; freed with the model).
     """
 
     size: np.ndarray
@@ -47,7 +53,11 @@ class FemModel:
     f_ext: np.ndarray
     build_time: float
     u_fixed: np.ndarray | None = field(default=None, repr=False)  # prescribed values on the fixed dofs (3 N,)
+    constraints: list = field(default_factory=list, repr=False)  # (dofs, weights): sum w u = 0 (mean supports)
     _scatter: Scatter | None = field(default=None, repr=False)
+    _reduced: ReducedPattern | None = field(default=None, repr=False)
+    _solvers: dict = field(default_factory=dict, repr=False)  # method -> solvers.ReducedSolver (linear.reduced_solver)
+    _gt: np.ndarray | None = field(default=None, repr=False)
 
     @property
     def n_dof(self) -> int:
@@ -65,6 +75,25 @@ class FemModel:
         if self._scatter is None:
             self._scatter = Scatter(self.edofs, self.n_dof)
         return self._scatter
+
+    @property
+    def G_t(self) -> np.ndarray:
+        """Reference gradients laid out as (n_elements, n_basis, 3 n_qp), ``G_t[e, a, 3 q + J] =
+        G[e, q, a, J]`` (built on first use): the operand of the force and tangent contractions,
+        copied once instead of at every evaluation."""
+        if self._gt is None:
+            ne, nq, nbf, _ = self.G.shape
+            self._gt = np.ascontiguousarray(self.G.transpose(0, 2, 1, 3).reshape(ne, nbf, 3 * nq))
+        return self._gt
+
+    @property
+    def reduced(self) -> ReducedPattern:
+        """Upper block pattern of the free part of the matrix in nested-dissection order, with the
+        element gather map (built on first use, then reused by every solve of this model)."""
+        if self._reduced is None:
+            order = node_order(self.mesh.p, self.basis.doflocs)
+            self._reduced = ReducedPattern(self.edofs, self.n_dof, self.free, order)
+        return self._reduced
 
 
 def volume_weights(model_mesh, element: str, elements: np.ndarray) -> np.ndarray:
@@ -97,7 +126,7 @@ def load_vector(mesh, basis, element: str, load: Load, name: str = "load") -> np
         w = volume_weights(mesh, element, elements_in(mesh, load.region, name))
     else:
         facets = facets_in(mesh, load.region, name)
-        if not on_boundary(mesh, facets):
+        if load.kind == "face" and not on_boundary(mesh, facets):
             raise InputError(name, f"a face load needs a plane on the body boundary, got {load.region}")
         w = face_weights(mesh, element, facets)
     f.reshape(-1, 3)[:] = np.outer(w / w.sum(), force)  # w.sum() is the region volume / area
@@ -115,6 +144,16 @@ def support_dofs(mesh, basis, support: Support, name: str):
     comps = np.asarray(support.components)
     values = support.values_at(basis.doflocs[:, nodes].T, name)[:, comps]
     return (3 * nodes[:, None] + comps[None, :]).ravel(), values.ravel()
+
+
+def mean_constraints(mesh, basis, element: str, support: Support, name: str) -> list:
+    """One constraint ``sum_s w_s u_(3s+c) = 0`` per listed component c: the integral average of
+    u_c over the support region's elements (consistent weights w_s = int N_s dV / V)."""
+    w = volume_weights(mesh, element, elements_in(mesh, support.region, name))
+    nodes = np.flatnonzero(w != 0.0)
+    if nodes.size == 0:
+        raise InputError(name, f"no element lies inside the mean support region {support.region}")
+    return [(3 * nodes + c, w[nodes] / w[nodes].sum()) for c in support.components]
 
 
 def scene_regions(supports, loads, readouts=()) -> list:
@@ -138,7 +177,11 @@ def build_model(size, h: float, element: str, supports, loads, material: Materia
     basis = scalar_basis(mesh, element)
     u_fixed = np.zeros(3 * basis.N)
     held = np.zeros(3 * basis.N, dtype=bool)
+    constraints = []
     for i, s in enumerate(supports):
+        if s.kind == "mean":
+            constraints += mean_constraints(mesh, basis, element, s, f"supports[{i}]")
+            continue
         dofs, values = support_dofs(mesh, basis, s, f"supports[{i}]")
         clash = held[dofs] & (np.abs(u_fixed[dofs] - values) > 1e-12 * max(np.abs(values).max(initial=0.0), 1e-300))
         if np.any(clash):
@@ -151,5 +194,9 @@ def build_model(size, h: float, element: str, supports, loads, material: Materia
         f += load_vector(mesh, basis, element, ld, f"loads[{i}]")
     fixed = np.flatnonzero(held)
     free = np.flatnonzero(~held)
+    constrained = np.concatenate([d for d, _ in constraints]) if constraints else np.zeros(0, np.int64)
+    if np.any(held[constrained]) or len(np.unique(constrained)) != len(constrained):
+        raise InputError("supports", "a mean support shares degrees of freedom with another support")
     return FemModel(size, element.lower(), material, mesh, basis, gradients(basis), basis.dx,
-                    vector_element_dofs(basis), fixed, free, f, time.perf_counter() - t0, u_fixed=u_fixed)
+                    vector_element_dofs(basis), fixed, free, f, time.perf_counter() - t0, u_fixed=u_fixed,
+                    constraints=constraints)

@@ -3,8 +3,10 @@
 Stresses are evaluated at the quadrature points; element (cell) values are the
 volume-weighted averages over an element's points, nodal values the mean of the cell
 values of the elements sharing a vertex.  Cell averaging is used instead of an L2
-projection because the projected von Mises stress overshoots (negative minima,
-reference-notes).  ``kinematics="linear"`` uses the small-strain measures (PK2 = Cauchy
+projection because the projected von Mises stress overshoots (negative minima).
+:func:`point_stresses` evaluates the same measures exactly at given points (the element's
+own gradient there), for pictures and point checks that must not smear a stress gradient
+over an element.  ``kinematics="linear"`` uses the small-strain measures (PK2 = Cauchy
 = C : eps), ``"green"`` the SVK law with F = I + grad u.
 """
 from __future__ import annotations
@@ -16,14 +18,40 @@ from continuum.errors import InputError
 from continuum.material import cauchy, von_mises
 
 from .assembly import deformation_gradient, svk_stress
+from .elements import element_spec, gradients, vector_element_dofs
 from .model import FemModel
 
 
 def quadrature_stresses(model: FemModel, u: np.ndarray, kinematics: str = "green") -> dict:
     """F, PK2 S, Cauchy sigma and their von Mises values at every quadrature point."""
-    mat = model.material
     ue = u[model.edofs].reshape(model.edofs.shape[0], -1, 3)
-    F = deformation_gradient(model.G, ue)
+    return _measures(model, deformation_gradient(model.G, ue), kinematics)
+
+
+def point_stresses(model: FemModel, u: np.ndarray, points, kinematics: str = "green") -> dict:
+    """F, PK2, Cauchy and von Mises stress at reference ``points`` (n, 3) inside the body,
+    from the gradient of the element holding each point, evaluated at the point."""
+    from skfem import CellBasis
+
+    pts = np.atleast_2d(np.asarray(points, dtype=float))
+    mesh = model.mesh
+    cells = mesh.element_finder()(*pts.T)
+    local = mesh.mapping().invF(pts.T[:, :, None], tind=cells)[:, :, 0].T  # reference coordinates
+    local = np.round(local, 12)
+    F = np.empty((len(pts), 3, 3))
+    spec = element_spec(model.element)
+    keys, group = np.unique(local, axis=0, return_inverse=True)
+    for g, xi in enumerate(keys):
+        sel = np.flatnonzero(group.ravel() == g)
+        basis = CellBasis(mesh, spec.factory(), quadrature=(xi[:, None], np.ones(1)), elements=cells[sel])
+        edofs = vector_element_dofs(basis)
+        ue = u[edofs].reshape(len(sel), -1, 3)
+        F[sel] = deformation_gradient(gradients(basis), ue)[:, 0]
+    return _measures(model, F, kinematics)
+
+
+def _measures(model: FemModel, F: np.ndarray, kinematics: str) -> dict:
+    mat = model.material
     if kinematics == "green":
         S = svk_stress(F, mat.mu, mat.lam)
         sigma = cauchy(F, S)

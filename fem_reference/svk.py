@@ -14,6 +14,17 @@ secant extrapolation of the last two converged states when that lowers the resid
 converge in ``max_iter`` iterations (or the residual blows up), the increment is halved
 and retried from the last converged state (cut-back); after ``max_cutbacks`` halvings in
 a row the solve raises :class:`NotConvergedError` carrying the step reports.
+
+Linear algebra.  Once per model (and kept on it): the reduced block pattern with its
+gather map (:attr:`~.model.FemModel.reduced`), the PARDISO handle and its symbolic
+analysis (:func:`~.linear.reduced_solver`).  Per Newton iteration: the tangent composed from
+its parts and gathered into the pattern's data (:func:`reduced_tangent`), one numerical
+factorization, one solve with the residual check (:mod:`.solvers`).  Per line-search or
+predictor trial: one internal-force evaluation.  ``SvkResult.timings`` splits the wall
+time into assembly, analysis, factorization, solve and residual (internal forces) and
+counts analyses and factorizations.  ``method="superlu"`` runs the former path (full
+tangent, ``K[free][:, free]``, ordering and SuperLU at every iteration), kept as the
+reference of the tests and benchmarks; both give the same iterates to round-off.
 """
 from __future__ import annotations
 
@@ -24,10 +35,10 @@ import numpy as np
 
 from continuum.errors import InputError, NotConvergedError
 
-from .assembly import svk_element_forces, svk_element_tangents
-from .linear import prescribed, reduced_system, solve_reduced
+from .assembly import svk_element_forces, svk_element_tangents, svk_tangent_parts
+from .linear import elimination, full_matrix_path, model_method, prescribed, reduced_solver, reduced_system, solve_reduced
 from .model import FemModel
-from .solvers import DEFAULT_RTOL
+from .solvers import DEFAULT_RTOL, single_threaded_blas
 
 NEWTON_RTOL = 1e-8
 """Newton stops when |R_free| <= rtol |lambda f_ext,free| (the linear solve's own floor is ~1e-10)."""
@@ -60,6 +71,8 @@ class SvkResult:
     steps: list = field(default_factory=list)
     wall_time: float = 0.0
     records: list = field(default_factory=list)  # (load factor, record(u)) per converged increment
+    timings: dict = field(default_factory=dict)  # [s] assembly, analysis, factorization, solve, residual, total
+    # (method "superlu": superlu_solve instead of the three solver entries); counts: analyses, factorizations
 
 
 def _element_dofs(model: FemModel, u: np.ndarray) -> np.ndarray:
@@ -69,8 +82,8 @@ def _element_dofs(model: FemModel, u: np.ndarray) -> np.ndarray:
 def internal_force(model: FemModel, u: np.ndarray) -> np.ndarray:
     """Global internal force vector f_int(u) (3 N,)."""
     mat = model.material
-    fe = svk_element_forces(model.G, model.dx, _element_dofs(model, u), mat.mu, mat.lam)
-    return np.bincount(model.edofs.ravel(), weights=fe.reshape(fe.shape[0], -1).ravel(), minlength=model.n_dof)
+    fe = svk_element_forces(model.G, model.dx, _element_dofs(model, u), mat.mu, mat.lam, model.G_t)
+    return np.bincount(model.edofs.ravel(), weights=fe.ravel(), minlength=model.n_dof)
 
 
 def tangent(model: FemModel, u: np.ndarray):
@@ -79,9 +92,23 @@ def tangent(model: FemModel, u: np.ndarray):
     return model.scatter.matrix(svk_element_tangents(model.G, model.dx, _element_dofs(model, u), mat.mu, mat.lam))
 
 
+def reduced_tangent(model: FemModel, u: np.ndarray) -> np.ndarray:
+    """The tangent at ``u`` assembled straight into the model's reduced pattern (its block data)."""
+    mat = model.material
+    parts = svk_tangent_parts(model.G, model.dx, _element_dofs(model, u), mat.mu, mat.lam, model.G_t)
+    return model.reduced.assemble_parts(parts, mat.lam, mat.mu)
+
+
+def _timer():
+    return {"assembly": 0.0, "residual": 0.0}
+
+
 def residual(model: FemModel, u: np.ndarray, load_factor: float) -> np.ndarray:
-    """Out-of-balance force on the free dofs, f_int(u) - load_factor f_ext."""
-    return (internal_force(model, u) - load_factor * model.f_ext)[model.free]
+    """Out-of-balance force on the free dofs, f_int(u) - load_factor f_ext (without the reactions
+    of the mean constraints, if any)."""
+    r = (internal_force(model, u) - load_factor * model.f_ext)[model.free]
+    el = elimination(model)
+    return r if el is None else el.project(r)
 
 
 def _line_search(model, u, du, lam, r, max_evals=5):
@@ -119,28 +146,52 @@ def _line_search(model, u, du, lam, r, max_evals=5):
     return v, rv, float(np.linalg.norm(rv)), alpha
 
 
-def newton_increment(model, u, lam, rtol, max_iter, method):
+def _newton_direction(model, u, r, method, timings):
+    """Solve ``K_T(u) du = -r`` on the free dofs; NotConvergedError if the solve fails."""
+    t0 = time.perf_counter()
+    if full_matrix_path(model, method):  # full tangent, K[free][:, free] (constraints eliminated)
+        A, _ = reduced_system(model, tangent(model, u), np.zeros(model.n_dof))
+        timings["assembly"] += time.perf_counter() - t0
+        t1 = time.perf_counter()
+        du, _ = solve_reduced(model, A, -r, method, DEFAULT_RTOL)
+        timings["superlu_solve"] = timings.get("superlu_solve", 0.0) + time.perf_counter() - t1
+        return du
+    solver = reduced_solver(model, method)
+    data = reduced_tangent(model, u)
+    timings["assembly"] += time.perf_counter() - t0
+    solver.factorize(data)
+    du, _ = solver.solve(-r, DEFAULT_RTOL)
+    return du
+
+
+def newton_increment(model, u, lam, rtol, max_iter, method, timings=None):
     """Newton iterations at fixed load factor ``lam`` from ``u`` (its fixed dofs are set to the
     prescribed values at ``lam``); returns (u, StepReport).  The residual is measured against
-    the load and the out-of-balance force of the prescribed displacements alone."""
+    the load and the out-of-balance force of the prescribed displacements alone.
+    ``timings`` (dict, optional) accumulates the assembly and residual times [s]."""
     t0 = time.perf_counter()
+    timings = _timer() if timings is None else timings
+    method = model_method(model, method)
     u = u.copy()
     u[model.fixed] = prescribed(model, lam)[model.fixed]
+    tr = time.perf_counter()
     ref = np.linalg.norm(lam * model.f_ext[model.free])
     if model.u_fixed is not None and np.any(model.u_fixed):
         ref = max(ref, float(np.linalg.norm(residual(model, prescribed(model, lam), lam))))
     ref = max(ref, np.finfo(float).tiny)
     r = residual(model, u, lam)
+    timings["residual"] += time.perf_counter() - tr
     norms, alphas = [float(np.linalg.norm(r))], []
     for it in range(1, max_iter + 1):
         if norms[-1] <= rtol * ref:
             return u, StepReport(lam, it - 1, norms, alphas, True, time.perf_counter() - t0)
-        A, _ = reduced_system(model, tangent(model, u), np.zeros(model.n_dof))
         try:
-            du, _ = solve_reduced(model, A, -r, method, DEFAULT_RTOL)
+            du = _newton_direction(model, u, r, method, timings)
         except NotConvergedError:
             break  # singular/indefinite tangent: treat as a failed increment
+        tr = time.perf_counter()
         u, r, rn, alpha = _line_search(model, u, du, lam, r)
+        timings["residual"] += time.perf_counter() - tr
         norms.append(float(rn))
         alphas.append(alpha)
         if not np.isfinite(rn) or rn > BLOW_UP * norms[0]:
@@ -160,6 +211,26 @@ def solve_svk(model: FemModel, n_steps: int = 5, rtol: float = NEWTON_RTOL, max_
     if int(n_steps) != n_steps or n_steps < 1:
         raise InputError("n_steps", f"number of load steps must be a positive integer, got {n_steps!r}")
     t0 = time.perf_counter()
+    method = model_method(model, method)
+    timings = _timer()
+    solver = None if full_matrix_path(model, method) else reduced_solver(model, method)
+    stats0 = dict(solver.stats) if solver is not None else {}
+    try:
+        if solver is None:  # the former path as it was
+            return _load_steps(model, n_steps, rtol, max_iter, max_cutbacks, method, verbose, record, t0, timings)
+        with single_threaded_blas():
+            return _load_steps(model, n_steps, rtol, max_iter, max_cutbacks, method, verbose, record, t0, timings)
+    finally:
+        if solver is not None:
+            solver.release_factor()
+            for key in ("analysis", "factorization", "solve"):
+                timings[key] = solver.stats[f"{key}_s"] - stats0[f"{key}_s"]
+            timings["analyses"] = solver.stats["analyses"] - stats0["analyses"]
+            timings["factorizations"] = solver.stats["factorizations"] - stats0["factorizations"]
+        timings["total"] = time.perf_counter() - t0
+
+
+def _load_steps(model, n_steps, rtol, max_iter, max_cutbacks, method, verbose, record, t0, timings):
     u = prescribed(model, 0.0)
     lam, dlam, cutbacks = 0.0, 1.0 / n_steps, 0
     steps, records = [], []
@@ -171,9 +242,11 @@ def solve_svk(model: FemModel, n_steps: int = 5, rtol: float = NEWTON_RTOL, max_
             trial = u + (target - lam) / (lam - previous[0]) * (u - previous[1])
             here = u.copy()
             here[model.fixed] = prescribed(model, target)[model.fixed]
+            tr = time.perf_counter()
             if np.linalg.norm(residual(model, trial, target)) < np.linalg.norm(residual(model, here, target)):
                 start = trial
-        u_new, rep = newton_increment(model, start, target, rtol, max_iter, method)
+            timings["residual"] += time.perf_counter() - tr
+        u_new, rep = newton_increment(model, start, target, rtol, max_iter, method, timings)
         steps.append(rep)
         if verbose:
             print(f"  lambda={target:.4f} it={rep.iterations} |R|={rep.residuals[-1]:.3e} ok={rep.converged}")
@@ -187,6 +260,6 @@ def solve_svk(model: FemModel, n_steps: int = 5, rtol: float = NEWTON_RTOL, max_
         if cutbacks > max_cutbacks:
             raise NotConvergedError(f"SVK Newton failed at load factor {target:.5f} after {max_cutbacks} "
                                     f"cut-backs (last residual {rep.residuals[-1]:.3e})",
-                                    stats=SvkResult(model, u, steps, time.perf_counter() - t0, records))
+                                    stats=SvkResult(model, u, steps, time.perf_counter() - t0, records, timings))
         dlam *= 0.5
-    return SvkResult(model, u, steps, time.perf_counter() - t0, records)
+    return SvkResult(model, u, steps, time.perf_counter() - t0, records, timings)

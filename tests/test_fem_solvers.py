@@ -1,11 +1,12 @@
-"""Solver layer: AMG-CG agrees with SuperLU; a solve short of its tolerance raises."""
+"""Solver layer: AMG-CG agrees with the direct solver; PARDISO agrees with SuperLU; a solve short
+of its tolerance raises."""
 import numpy as np
 import pytest
 
 from continuum.regions import Region
 from continuum.scene import Load, Support
 from fem_reference import build_model, region_mean, solve_linear
-from fem_reference.linear import near_nullspace, reduced_system, stiffness
+from fem_reference.linear import fill_ordering, near_nullspace, reduced_system, stiffness
 from fem_reference.solvers import solve
 from continuum.errors import InputError, NotConvergedError
 from continuum.material import STEEL
@@ -33,6 +34,16 @@ def test_iterative_solve_short_of_tolerance_raises():
     with pytest.raises(NotConvergedError) as info:
         solve(A, b, method="amg", near_nullspace=near_nullspace(model), maxiter=3)
     assert info.value.stats.residual > 1e-8
+
+
+def test_one_shot_direct_matches_superlu():
+    model = _model("hexs2", 2)
+    A, b = reduced_system(model, stiffness(model), model.f_ext)
+    order = fill_ordering(model)
+    x1, i1 = solve(A, b, "direct", ordering=order)
+    x2, i2 = solve(A, b, "superlu", ordering=order)
+    assert i2.backend == "superlu" and max(i1.residual, i2.residual) <= 1e-8
+    assert np.linalg.norm(x1 - x2) <= 1e-10 * np.linalg.norm(x2)
 
 
 def test_unknown_method():
