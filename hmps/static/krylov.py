@@ -1,9 +1,13 @@
 """Krylov solvers of the static HMPS systems, checked on the true residual.
 
 * :func:`pcg`: preconditioned conjugate gradients from x = 0.  Vector updates and inner
-  products are Numba kernels: BLAS-backed NumPy inner products cost ~8 ms each at 24k
-  DOFs on a loaded 2-core machine (thread oversubscription), more than the tangent
-  product itself.
+  products are fused serial Numba kernels (vectorized, reassociated sums): BLAS-backed
+  NumPy inner products cost ~5-8 ms each at 24k DOFs on a loaded 2-core machine (thread
+  oversubscription), more than the tangent product itself, and the parallel Numba
+  reductions stall the same way (a thread barrier with a descheduled thread: 7.7 ms at 24k
+  with 2 threads, load ~6).  Serial: 4 us at 24k, 180 us at 192k DOFs (one thread's
+  memory bandwidth; a tangent product costs 2.5 / 22 ms there).  ``parallel=True`` runs
+  the original parallel kernels (the benchmark's baseline).
 * :func:`pminres`: scipy's preconditioned MINRES (for indefinite systems).
 
 Both raise :class:`~continuum.errors.NotConvergedError` when the true relative residual
@@ -19,6 +23,40 @@ from scipy.sparse.linalg import LinearOperator, minres
 from continuum.errors import NotConvergedError
 
 from ..kernels.types import OPTS
+
+
+_FAST = dict(cache=True, fastmath={"reassoc", "contract", "nsz"})  # reassociated: the sums vectorize
+
+
+@njit(**_FAST)
+def _dot_serial(a, b):
+    acc = 0.0
+    for i in range(a.shape[0]):
+        acc += a[i] * b[i]
+    return acc
+
+
+@njit(**_FAST)
+def _cg_step_serial(x, r, p, Ap, alpha):
+    """x += alpha p, r -= alpha Ap; returns |r|^2."""
+    acc = 0.0
+    for i in range(x.shape[0]):
+        x[i] += alpha * p[i]
+        r[i] -= alpha * Ap[i]
+        acc += r[i] * r[i]
+    return acc
+
+
+@njit(**_FAST)
+def _direction_serial(p, z, beta):
+    for i in range(p.shape[0]):
+        p[i] = z[i] + beta * p[i]
+
+
+@njit(**_FAST)
+def _sub_serial(b, y, out):
+    for i in range(b.shape[0]):
+        out[i] = b[i] - y[i]
 
 
 @njit(parallel=True, **OPTS)
@@ -52,8 +90,13 @@ def _sub(b, y, out):
         out[i] = b[i] - y[i]
 
 
-def pcg(A, b, M, rtol, maxiter, what="CG"):
-    """Preconditioned CG from x = 0 to ``|b - A x| <= rtol |b|`` (checked on the true residual)."""
+def pcg(A, b, M, rtol, maxiter, what="CG", parallel=False):
+    """Preconditioned CG from x = 0 to ``|b - A x| <= rtol |b|`` (checked on the true residual).
+    ``parallel``: the parallel Numba vector kernels instead of the serial ones."""
+    if parallel:
+        _dot, _cg_step, _direction, _sub = _dot_par, _cg_step_par, _direction_par, _sub_par
+    else:
+        _dot, _cg_step, _direction, _sub = _dot_serial, _cg_step_serial, _direction_serial, _sub_serial
     b = np.ascontiguousarray(b, dtype=float)
     x = np.zeros_like(b)
     r = b.copy()
@@ -91,6 +134,9 @@ def pcg(A, b, M, rtol, maxiter, what="CG"):
     raise NotConvergedError(f"{what} did not reach relative residual {rtol:.2e} in {maxiter} "
                             f"iterations (true residual {true:.2e})",
                             stats={"iterations": it, "residual": true})
+
+
+_dot_par, _cg_step_par, _direction_par, _sub_par = _dot, _cg_step, _direction, _sub
 
 
 def pminres(A, b, M, rtol, maxiter):

@@ -7,8 +7,17 @@ at ``s u_fixed``, their prescribed values) for the load factors ``s = 1/N, 2/N, 
 energy over V, symmetric), applied matrix-free (:class:`hmps.static.tangent.TangentOperator`,
 exact linearization, ~one force evaluation a product) by preconditioned CG (default) or
 MINRES (:mod:`hmps.static.krylov`), with a preconditioner of
-:mod:`hmps.static.preconditioners` (``preconditioner=``; the default ``"auto"`` is block
-Jacobi, see there for the measured trade-offs).
+:mod:`hmps.static.preconditioners` (``preconditioner=``; the default ``"auto"`` picks PARDISO,
+slab Schwarz or block Jacobi by the model's size and shape, see there for the rule and the
+measured trade-offs).  The preconditioner is built once at u = 0 and kept for every Newton
+iteration and load step; a factor-based one is rebuilt at the current state only when a
+solve shows it stopped working (its refresh policy, :mod:`hmps.static.preconditioners.base`:
+the solve is cut at the preconditioner's iteration cap, rebuilt, and run again), and its
+memory is released when the solve ends (also on an error).
+
+Threads: the whole solve runs under :func:`hmps.static.threads.solver_threads`, which holds
+MKL (PARDISO), OpenBLAS and OpenMP at Numba's current thread count, so single-threaded
+worker processes stay single-threaded.
 
 Every linear solve is checked on its true residual; one that misses its tolerance
 within ``max_krylov`` iterations raises :class:`NotConvergedError`, as does a Newton
@@ -31,6 +40,7 @@ from .krylov import pcg, pminres
 from .preconditioners import build_preconditioner
 from .result import notify
 from .tangent import TangentOperator
+from .threads import solver_threads
 
 KRYLOV = ("cg", "minres")
 
@@ -124,8 +134,17 @@ def line_search(eq, u, du, r, energy, res, load_factor):
 def newton_krylov(model, monitor, load_steps: int = 1, tol_res: float = 1e-8,
                   krylov: str = "cg", preconditioner: str = "auto", ea=None,
                   max_newton: int = 30, max_krylov: int = 20000, eta_max: float = 0.1,
-                  amg_options=None, progress=None):
+                  amg_options=None, preconditioner_options=None, krylov_options=None, progress=None):
     """Equilibrium by load-stepped inexact Newton; returns a dict for :class:`StaticResult`.
+
+    ``preconditioner_options``: options of the preconditioner kind (e.g. ``{"refresh_its": 50}``,
+    :data:`hmps.static.preconditioners.OPTIONS`); ``krylov_options``: options of
+    :func:`~hmps.static.krylov.pcg` (``{"parallel": True}``: the parallel vector kernels).
+    ``info`` (``StaticResult.info``) records the preconditioner that ran (``preconditioner``,
+    ``requested``, ``auto_reason``, ``fallback``), its set-up (``setup_time``, ``setup_cpu_time``),
+    its factor's size and memory (``nnz_factor``, ``factor_mb``, ``pardiso_peak_mb``), its
+    rebuilds (``refreshes``), the CG iterations of every Newton iteration
+    (``krylov_iterations``) and the threads (``threads``).
 
     Step acceptance (:func:`line_search`): the total potential energy or the residual
     must fall.  The residual norm alone is no merit function here: the first (linear)
@@ -144,9 +163,23 @@ def newton_krylov(model, monitor, load_steps: int = 1, tol_res: float = 1e-8,
     model.check_static_problem()
     t_start = time.perf_counter()
     ea = model.ea if ea is None else ea
+    with solver_threads():
+        prec, _ = build_preconditioner(model, preconditioner, ea=ea, amg_options=amg_options,
+                                       options=preconditioner_options)
+        try:
+            out = _newton(model, monitor, prec, load_steps, tol_res, krylov, ea, max_newton, max_krylov,
+                          eta_max, dict(krylov_options or {}), progress)
+        finally:
+            prec.release()
+    out["wall_time"] = time.perf_counter() - t_start
+    return out
+
+
+def _newton(model, monitor, prec, load_steps, tol_res, krylov, ea, max_newton, max_krylov, eta_max,
+            krylov_options, progress):
     eq = Equilibrium(model, ea)
-    M, pinfo = build_preconditioner(model, preconditioner, ea=ea, amg_options=amg_options)
-    M = eq.constrained(M)
+    pinfo = prec.info
+    M = eq.constrained(prec)
     diag_fixed = pinfo.get("diag_fixed", 1.0)
     setup_products = pinfo.get("setup_products", 0)
     n = model.n
@@ -155,8 +188,25 @@ def newton_krylov(model, monitor, load_steps: int = 1, tol_res: float = 1e-8,
     products = newton_its = 0
     krylov_its, residuals, steps_taken, history = [], [], [], []
     res = math.inf
-    solve = (lambda A, b, rt: pcg(A, b, M, rt, max_krylov)) if krylov == "cg" else \
-        (lambda A, b, rt: pminres(A, b, M, rt, max_krylov))
+    linear_time = 0.0
+
+    def solve(A, b, rt, u):
+        """One linear solve with the refresh policy: cut at the preconditioner's cap, rebuild, rerun."""
+        if krylov == "minres":
+            return pminres(A, b, M, rt, max_krylov)
+        prec.prepare(u)
+        cap = prec.iteration_cap(rt)
+        t0 = time.perf_counter()
+        try:
+            x, k = pcg(A, b, M, rt, max_krylov if cap is None else min(cap, max_krylov), **krylov_options)
+        except NotConvergedError as e:
+            if not (cap is not None and cap < max_krylov and "residual" in (e.stats or {})):
+                raise
+            prec.refresh(u, reason=f"CG cut at {cap} iterations")  # if it cannot, the old one goes on
+            x, k = pcg(A, b, M, rt, max_krylov, **krylov_options)
+            k += cap
+        prec.observe(k, rt, time.perf_counter() - t0)
+        return x, k
     for step in range(1, load_steps + 1):
         load_factor = step / load_steps
         tol = tol_res if step == load_steps else max(tol_res, 1e-6)
@@ -184,8 +234,9 @@ def newton_krylov(model, monitor, load_steps: int = 1, tol_res: float = 1e-8,
             A = TangentOperator(model, u.reshape(n, 3), ea=ea, diag_fixed=diag_fixed)
             rtol = forcing_term(res, res_prev, tol, eta_max)
             res_prev = res
+            t_lin = time.perf_counter()
             try:
-                du, k = solve(eq.constrained(A), r, rtol)
+                du, k = solve(eq.constrained(A), r, rtol, u)
             except NotConvergedError as e:
                 jmin = min_det_f(model, u)
                 raise NotConvergedError(
@@ -194,6 +245,7 @@ def newton_krylov(model, monitor, load_steps: int = 1, tol_res: float = 1e-8,
                     "the SVK law, e.g. crushing, or inverts the body)",
                     stats={"newton_iterations": newton_its, "residual": res, "load_factor": load_factor,
                            "det_F_min": jmin}) from e
+            linear_time += time.perf_counter() - t_lin
             products += A.products
             krylov_its.append(k)
             alpha, u, r, energy_, res = line_search(eq, u, du, r, energy_, res, load_factor)
@@ -210,8 +262,9 @@ def newton_krylov(model, monitor, load_steps: int = 1, tol_res: float = 1e-8,
                                 stats={"residual": res})
     return dict(u=U, readout=evaluate(monitor, U), iterations=newton_its,
                 force_evaluations=eq.evaluations + products + setup_products, residual=res,
-                wall_time=time.perf_counter() - t_start, history=np.array(history),
-                info=dict(pinfo, krylov=krylov, krylov_iterations=krylov_its,
+                history=np.array(history),
+                info=dict(prec.statistics(), krylov=krylov, krylov_iterations=krylov_its,
+                          linear_solve_time=linear_time,
                           krylov_total=int(sum(krylov_its)), tangent_products=products,
                           residual_evaluations=eq.evaluations, load_steps=load_steps, ea=ea,
                           newton_residuals=residuals, step_lengths=steps_taken))

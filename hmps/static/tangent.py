@@ -22,6 +22,11 @@ own data.  Rows are assembled independently (one row of blocks in a local scratc
 indexed by the lattice offset), so the assembly is parallel without atomics.  Columns
 are found through the lattice's cell -> particle map, so any particle set on a lattice
 works, whatever its numbering.
+
+:func:`assemble_tangent` and :func:`tangent_diagonal_blocks` run the fast kernels of
+:mod:`hmps.static.assembly` (pattern once + numeric fill; diagonal blocks by a direct
+formula); the row kernels here stay as their references (``*_by_rows``) and for the
+Gershgorin row sums.
 """
 import numpy as np
 import scipy.sparse as sp
@@ -32,33 +37,8 @@ from continuum.errors import InputError
 from ..kernels import passes
 from ..kernels.tensor3 import green_lagrange, load9, mm, store9, svk_pk2
 from ..kernels.types import NO_CONSTRAINTS, OPTS, Loads
-
-_R = 4  # max lattice offset of a coupled pair (|r_mn| < 2 re needs re < 2.5 l0)
-_W = 2 * _R + 1
-
-
-def lattice_index(model) -> np.ndarray:
-    """Integer lattice coordinates (n, 3) of the particles."""
-    return model.lattice.ijk
-
-
-def require_full_box(model, what: str):
-    """InputError unless the particles fill their lattice's bounding box, numbered x-fastest."""
-    ijk = model.lattice.ijk
-    nx, ny, _ = model.shape
-    if not np.array_equal(ijk[:, 0] + nx * (ijk[:, 1] + ny * ijk[:, 2]), np.arange(model.n)):
-        raise InputError("model", f"{what} needs the full box lattice of ParticleModel.box")
-
-
-def coefficient_vectors(model):
-    """G per CSR slot (nnz, 3) and G_ii per particle (n, 3): the weights of u in H."""
-    X0, ptr, nbr, w, Ainv = model.geometry
-    rows = np.repeat(np.arange(model.n), np.diff(ptr))
-    r0 = X0[nbr] - X0[rows]
-    g = w[:, None] * np.einsum("kab,kb->ka", Ainv[rows], r0)
-    gself = -np.add.reduceat(g, ptr[:-1], axis=0)
-    return np.ascontiguousarray(g), np.ascontiguousarray(gself)
-
+from .assembly import TangentPattern, diagonal_blocks
+from .pairs import _R, _W, coefficient_vectors, find_slot as _find, lattice_index, require_full_box
 
 # --- matrix-free product -----------------------------------------------------------------
 
@@ -116,19 +96,6 @@ class TangentOperator:
 
 
 # --- assembled rows ------------------------------------------------------------------------
-
-@njit(inline="always")
-def _find(nbr, lo, hi, j):
-    """Slot of neighbour j in the sorted CSR row [lo, hi) (-1 if absent)."""
-    end = hi
-    while lo < hi:
-        mid = (lo + hi) // 2
-        if nbr[mid] < j:
-            lo = mid + 1
-        else:
-            hi = mid
-    return lo if lo < end and nbr[lo] == j else -1
-
 
 @njit(**OPTS)
 def _row_blocks(m, geo, ijk, g, gself, H, mu, lam, stab, scratch, touched):
@@ -296,7 +263,21 @@ def _prepare(model, u, ea):
 
 
 def assemble_tangent(model, u=None, ea=None, chunk=64) -> sp.csr_matrix:
-    """The full tangent ``-df/du`` (all DOFs, no supports) at ``u`` as a CSR matrix, 3n x 3n."""
+    """The full tangent ``-df/du`` (all DOFs, no supports) at ``u`` as a CSR matrix, 3n x 3n
+    (sorted columns; every block of a coupled pair stored).
+
+    Assembled through :class:`hmps.static.assembly.TangentPattern` (pattern and numeric fill,
+    stabilization in closed form; 14-18x faster than the row assembly
+    :func:`assemble_tangent_by_rows`, which it equals to round-off)."""
+    pattern = TangentPattern(model, upper=False, free=np.ones((model.n, 3), dtype=bool))
+    data = pattern.fill(u, ea, chunk=max(1, chunk // 2))
+    return sp.csr_matrix((data, pattern.indices, pattern.indptr), shape=(3 * model.n, 3 * model.n))
+
+
+def assemble_tangent_by_rows(model, u=None, ea=None, chunk=64) -> sp.csr_matrix:
+    """:func:`assemble_tangent` by the original row assembly (each row's blocks in a 729 x 9
+    scratch, the stabilization summed bond by bond): the reference the fast assembly is
+    tested against."""
     args = _prepare(model, u, ea)
     n = model.n
     counts = np.empty(n, np.int64)
@@ -344,7 +325,16 @@ def _row_diag_blocks(geo, ijk, g, gself, H, mu, lam, stab, chunk, out):
 
 
 def tangent_diagonal_blocks(model, u=None, ea=None, chunk=64) -> np.ndarray:
-    """The 3x3 diagonal blocks ``K_mm`` (n, 3, 3) of the tangent, without storing it."""
+    """The 3x3 diagonal blocks ``K_mm`` (n, 3, 3) of the tangent, without storing it, by the
+    direct formula of :func:`hmps.static.assembly.diagonal_blocks` (equal to
+    :func:`tangent_diagonal_blocks_by_rows` to round-off, 12-160x faster)."""
+    return diagonal_blocks(model, u, ea)
+
+
+def tangent_diagonal_blocks_by_rows(model, u=None, ea=None, chunk=64) -> np.ndarray:
+    """:func:`tangent_diagonal_blocks` by the row assembly (all ~300 blocks of a row computed
+    to keep one): the reference of the direct formula, and the set-up of the original block
+    Jacobi (the benchmark's baseline)."""
     args = _prepare(model, u, ea)
     out = np.empty((model.n, 3, 3))
     _row_diag_blocks(*args, chunk, out)

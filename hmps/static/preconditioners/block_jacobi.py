@@ -1,4 +1,5 @@
-"""Block Jacobi: the inverse 3x3 diagonal blocks of the HMPS tangent (exact, assembled-free).
+"""Block Jacobi: the inverse 3x3 diagonal blocks of the HMPS tangent (exact, assembled-free;
+by the direct formula of :func:`hmps.static.assembly.diagonal_blocks`).
 
 It acts on the true operator, so it sees the near-zero-energy (checkerboard) modes of the
 unstabilized method that an FEM-based preconditioner treats as stiff.
@@ -10,10 +11,17 @@ from ...kernels.types import OPTS
 from .. import tangent as tg
 
 
-def block_jacobi_inverse(model, u, ea, fixed):
+def block_jacobi_inverse(model, u, ea, fixed, blocks=None, rows=False):
     """Inverse 3x3 diagonal blocks (n, 3, 3) of the tangent with the fixed DOFs decoupled
-    (``fixed``: the operator's diagonal there, flat 3n)."""
-    D = tg.tangent_diagonal_blocks(model, u, ea=ea)
+    (``fixed``: the operator's diagonal there, flat 3n).  ``blocks``: the diagonal blocks at
+    ``u`` if already at hand; ``rows``: compute them by the original row kernel
+    (:func:`hmps.static.tangent.tangent_diagonal_blocks_by_rows`) instead of the direct formula."""
+    if blocks is not None:
+        D = np.array(blocks, dtype=float)
+    elif rows:
+        D = tg.tangent_diagonal_blocks_by_rows(model, u, ea=ea)
+    else:
+        D = tg.tangent_diagonal_blocks(model, u, ea=ea)
     free = model.mask
     D = D * free[:, :, None] * free[:, None, :]
     fixed = np.asarray(fixed, dtype=float).reshape(-1, 3)
