@@ -1,24 +1,37 @@
 # hmps-vv: see README.md.  All targets use the project's virtual environment.
-VENV   ?= .venv
-PYTHON := $(VENV)/bin/python
+VENV    ?= .venv
+PYTHON  := $(VENV)/bin/python
+STAMP   := $(VENV)/.installed
+# pytest-xdist workers for the test tiers (auto: one per core); studies: --workers auto by default
+TEST_WORKERS ?= auto
+PYTEST  := $(PYTHON) -m pytest -n $(TEST_WORKERS) --durations=25
 
-.PHONY: install test test-regression test-slow studies-quick studies bench clean
+.PHONY: install test test-regression test-slow check-regression studies-quick studies bench clean
 
 $(PYTHON):
 	python3 -m venv $(VENV)
 	$(PYTHON) -m pip install --upgrade pip
 
-install: $(PYTHON)
+# the install is redone only when pyproject.toml changes (or the stamp is removed)
+$(STAMP): pyproject.toml | $(PYTHON)
 	$(PYTHON) -m pip install -e '.[test]'
+	touch $@
+
+install: $(STAMP)
 
 test: install
-	$(PYTHON) -m pytest
+	$(PYTEST)
 
+# one pytest process: the tier's cases run together in the harness's own worker pool (every core)
 test-regression: install
-	$(PYTHON) -m pytest -m "regression and not slow"
+	$(PYTHON) -m pytest --durations=25 -m "regression and not slow"
 
 test-slow: install
-	$(PYTHON) -m pytest -m slow
+	$(PYTEST) -m slow
+
+# the quick-study baselines against what the case cache holds now (after studies-quick); computes nothing
+check-regression: install
+	$(PYTHON) -m studies.harness.regression --check
 
 studies-quick: install
 	$(PYTHON) -m studies run --quick

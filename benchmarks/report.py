@@ -25,9 +25,12 @@ def provenance() -> dict:
 
 
 def write_json(path, data):
-    """Write ``data`` to ``path`` via a temporary file, so no half-written file is left."""
+    """Write ``data`` to ``path`` as strict JSON (NaN and infinities as null, NumPy values as plain
+    numbers: :func:`studies.harness.jsonio.json_safe`) via a temporary file, so no half-written
+    file is left."""
+    from studies.harness.jsonio import json_safe
     os.makedirs(os.path.dirname(path), exist_ok=True)
     fd, tmp = tempfile.mkstemp(suffix=".json", dir=os.path.dirname(path))
     with os.fdopen(fd, "w") as fh:
-        json.dump(data, fh, indent=2)
+        json.dump(json_safe(data), fh, indent=2, allow_nan=False)
     os.replace(tmp, path)

@@ -1,48 +1,426 @@
-"""Map cases over an executor: in-process, local processes, or a Dask cluster.
+"""Map cases over an executor: in-process, local processes (the default: all cores), or Dask.
 
-* ``workers=1`` (default): one after the other in this process (the Numba kernels
-  already use both cores, and the compiled kernels stay warm);
-* ``workers=N``: a local process pool;
+* ``workers=1``: one after the other in this process (Numba uses every core);
+* ``workers=N`` or ``"auto"`` (every core of the machine): N local worker processes with one
+  Numba (and BLAS) thread each, so N cases run side by side;
 * ``scheduler="tcp://host:8786"``: a running ``dask.distributed`` scheduler;
-  ``scheduler="local"`` starts a local Dask cluster for the run.
-Progress is shown as cases finish.
+  ``scheduler="local"`` starts a local Dask cluster (one single-threaded worker per core).
+  Dask is an optional extra: ``pip install -e '.[dask]'``.
+
+Before anything runs, finished cases are read back from the cache and the same case asked
+for by two studies is computed once.  The rest run longest first, by an estimate per case
+(:func:`estimate`): the wall time of an earlier computation of the same case (its cache
+file, of any code version), else the time the committed study summaries recorded for it,
+else the study's ``cost(case)`` hint, else a size heuristic.  Long cases write a progress
+line every ``HMPS_VV_PROGRESS`` seconds (:mod:`.progress`); the bar counts computed cases.
 """
-from concurrent.futures import ProcessPoolExecutor, as_completed
+import multiprocessing
+import os
+import pickle
+import queue as queue_
+import sys
+import threading
+import time
+import traceback
 
 from tqdm.auto import tqdm
 
-from . import paths
-from .cases import code_version, execute
+from . import jsonio, paths, progress as progress_
+from .cases import code_version, execute, load_cached, previous_wall_time, run_provenance
+
+THREAD_VARIABLES = ("NUMBA_NUM_THREADS", "OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
 
 
-def run_cases(cases, workers: int = 1, scheduler: str | None = None, progress: bool = True,
-              desc: str = "cases") -> list:
-    """Records of all ``cases``, in order."""
-    cases = list(cases)
+class CaseError(RuntimeError):
+    """A case raised: which case, and the worker's traceback."""
+
+    def __init__(self, label: str, error: str, trace: str = ""):
+        super().__init__(f"case {label} failed: {error}")
+        self.label, self.error, self.trace = label, error, trace
+
+    def __reduce__(self):
+        return CaseError, (self.label, self.error, self.trace)
+
+
+def cores() -> int:
+    """The cores this process may use."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:
+        return os.cpu_count() or 1
+
+
+def resolve_workers(workers) -> int:
+    """``"auto"`` -> :func:`cores`; a positive integer stays."""
+    if workers in (None, "auto"):
+        return cores()
+    n = int(workers)
+    if n < 1:
+        raise ValueError(f"workers must be a positive integer or 'auto', got {workers!r}")
+    return n
+
+
+# ---------------------------------------------------------------- estimates
+
+def heuristic(case) -> float:
+    """A rough cost [s] from the size of a case: particles ~ L / l0^3; viscous DR and DLI steps grow
+    like (L / l0)^2, pseudo-dynamic ones like L / l0; FEM references solve three meshes."""
+    p = case.params
+    sa = p.get("scene_args") if isinstance(p.get("scene_args"), dict) else {}
+    l0 = float(sa.get("l0", p.get("l0", 2e-3)) or 2e-3)
+    length = float(sa.get("length", 0.04) or 0.04)
+    size = (length / 0.04) * (2e-3 / l0) ** 3
+    method = p.get("method")
+    if method in ("dr", "dli"):
+        return 5.0 * size * ((length / 0.04) * (2e-3 / l0)) ** 2
+    if method in ("adr", "kd"):
+        return 2.0 * size * (length / 0.04) * (2e-3 / l0)
+    if case.task.__name__.startswith("fem"):
+        return 3.0 * size
+    return size
+
+
+def _summary_times() -> dict:
+    """``{study/case name: wall time}`` from the study summaries of the full and the quick set."""
+    out = {}
+    for quick in (False, True):
+        folder = paths.summaries(quick)
+        if not folder.is_dir():
+            continue
+        for f in sorted(folder.glob("*.json")):
+            data = jsonio.read_json(f)
+            if isinstance(data, dict):
+                out.update({k: v for k, v in (data.get("case_times") or {}).items() if isinstance(v, (int, float))})
+    return out
+
+
+def estimate(case, cache=None, summary_times=None) -> tuple:
+    """(estimated seconds, source) of one case: ``"cache"``, ``"summary"``, ``"hint"`` or ``"size"``."""
+    cache = paths.cache() if cache is None else cache
+    t = previous_wall_time(case, cache)
+    if t is not None:
+        return t, "cache"
+    times = _summary_times() if summary_times is None else summary_times
+    if case.label in times:
+        return float(times[case.label]), "summary"
+    try:
+        from . import registry
+        hint = getattr(registry.module(case.study), "cost", None) if case.study in registry.STUDIES else None
+        if hint is not None:
+            value = hint(case)
+            if value is not None:
+                return float(value), "hint"
+    except Exception:  # noqa: BLE001 - an estimate never fails a run
+        pass
+    return heuristic(case), "size"
+
+
+def order_longest_first(cases, cache=None) -> list:
+    """``cases`` sorted by :func:`estimate`, longest first (ties keep their order)."""
+    times = _summary_times()
+    est = [estimate(c, cache, times)[0] for c in cases]
+    return [cases[k] for k in sorted(range(len(cases)), key=lambda k: -est[k])]
+
+
+# ---------------------------------------------------------------- workers
+
+def _init_worker(sink, threads: int, every: float | None = None):
+    """Start of a worker process: ``threads`` Numba / BLAS threads, progress lines to the parent
+    every ``every`` seconds (0: none)."""
+    for var in THREAD_VARIABLES:
+        os.environ[var] = str(threads)
+    if "numba" in sys.modules:  # already imported: its pool is sized, limit its use
+        import numba
+        numba.set_num_threads(min(threads, numba.config.NUMBA_NUM_THREADS))
+    if sink is not None:
+        progress_.set_sink(sink.put)
+    progress_.set_interval(every)
+
+
+def _execute_reporting(case, version, cache, prov, force=False):
+    """:func:`.cases.execute` in a worker; an exception comes back as a :class:`CaseError`
+    with the worker's traceback (exceptions of the solvers need not pickle)."""
+    try:
+        return execute(case, version, cache, prov, force)
+    except Exception as e:  # noqa: BLE001
+        raise CaseError(case.label, f"{type(e).__name__}: {e}", traceback.format_exc()) from None
+
+
+class _Printer:
+    """Progress lines from the workers, printed above the bar."""
+
+    def __init__(self, ctx):
+        self.queue = ctx.Queue()
+        self.thread = threading.Thread(target=self.run, daemon=True, name="hmps-vv-progress-printer")
+        self.thread.start()
+
+    def run(self):
+        while True:
+            try:
+                line = self.queue.get(timeout=0.5)
+            except queue_.Empty:
+                continue
+            except (EOFError, OSError):
+                return
+            if line is None:
+                return
+            tqdm.write(line, file=sys.stderr)
+
+    def close(self):
+        try:
+            self.queue.put(None)
+            self.thread.join(timeout=2.0)
+        except (OSError, ValueError):
+            pass
+
+
+# ---------------------------------------------------------------- running
+
+def run_groups(groups: dict, workers=1, scheduler: str | None = None, progress: bool = True,
+               on_group=None, desc: str = "cases", force: bool = False, stats: dict | None = None) -> dict:
+    """Records of every group of cases (``{name: [Case, ...]}`` -> ``{name: [record, ...]}``).
+
+    Cases shared between groups are computed once; cached ones are read back first; the rest
+    run longest first.  ``on_group(name, records, error)`` is called as soon as the cases of a
+    group are all done (``error`` is a :class:`CaseError` if one of its cases failed, and
+    ``records`` then None), so a study can report while others still compute.  Without
+    ``on_group`` a failed case raises its :class:`CaseError` at the end.  ``force``: recompute
+    cached cases too.  ``stats``, if given, receives the keys (study, case name) ``computed``
+    and ``cached`` and the wall time of the run (``wall_s``).
+    """
+    t0 = time.perf_counter()
+    if scheduler is not None and workers not in (None, 1, "1"):
+        raise ValueError("--workers and --scheduler exclude each other: a Dask scheduler brings its own workers")
     version = code_version()
     cache = paths.cache()  # passed to workers: remote Dask workers need it on a shared file system
-    bar = tqdm(total=len(cases), desc=desc, disable=not progress, unit="case")
-    records = [None] * len(cases)
-    if scheduler is not None:
-        from dask.distributed import Client, LocalCluster, as_completed as dask_completed
-        cluster = LocalCluster(n_workers=2, threads_per_worker=1, processes=True) if scheduler == "local" else None
+    unique, members = {}, {}
+    for g, cs in groups.items():
+        members[g] = []
+        for c in cs:
+            key = (c.study, c.name)
+            unique.setdefault(key, c)
+            members[g].append(key)
+    done, failed = {}, {}
+    for key, c in unique.items():
+        rec = None if force else load_cached(c, version, cache)
+        if rec is not None:
+            done[key] = rec
+    todo = order_longest_first([c for key, c in unique.items() if key not in done], cache)
+    waiting = {g: {k for k in ks if k not in done} for g, ks in members.items()}
+    results = {}
+
+    def finish(key=None):
+        for g in list(waiting):
+            waiting[g].discard(key)
+            if waiting[g]:
+                continue
+            del waiting[g]
+            err = next((failed[k] for k in members[g] if k in failed), None)
+            results[g] = None if err else [done[k] for k in members[g]]
+            if on_group is not None:
+                on_group(g, results[g], err)
+
+    finish()  # groups whose cases are all cached
+    if todo:
+        prov = run_provenance(version)
+        n = len(todo) if scheduler is not None else min(resolve_workers(workers), len(todo))
+        bar = tqdm(total=len(todo), desc=desc, disable=not progress, unit="case", file=sys.stderr,
+                   postfix=f"{len(unique) - len(todo)} cached" if len(unique) > len(todo) else None)
+        every = progress_.interval() if progress else 0.0
+
+        def record(c, rec=None, err=None):
+            key = (c.study, c.name)
+            if err is not None:
+                failed[key] = err
+                tqdm.write(f"FAILED {err.label}: {err.error}\n{err.trace}", file=sys.stderr)
+            else:
+                done[key] = rec
+                if progress and every and rec["wall_time"] >= every:
+                    tqdm.write(f"  done {c.label} in {rec['wall_time']:.0f} s", file=sys.stderr)
+            bar.update()
+            finish(key)
+
+        if scheduler is not None:
+            _run_dask(todo, version, cache, prov, scheduler, record, force)
+        elif n > 1:
+            _run_pool(todo, version, cache, prov, n, record, every, force)
+        else:
+            previous = progress_._sink, progress_._interval
+            progress_.set_sink(lambda line: tqdm.write(line, file=sys.stderr))
+            progress_.set_interval(every)
+            try:
+                for c in todo:
+                    bar.set_postfix_str(c.name[:50])
+                    try:
+                        rec = execute(c, version, cache, prov, force)
+                    except Exception as e:  # noqa: BLE001
+                        record(c, err=CaseError(c.label, f"{type(e).__name__}: {e}", traceback.format_exc()))
+                    else:
+                        record(c, rec)
+            finally:
+                progress_.set_sink(previous[0])
+                progress_.set_interval(previous[1])
+        bar.close()
+    if stats is not None:
+        stats.update(computed={(c.study, c.name) for c in todo}, cached=set(unique) - {(c.study, c.name) for c in todo},
+                     failed=set(failed), wall_s=time.perf_counter() - t0)
+    if failed and on_group is None:
+        raise next(iter(failed.values()))
+    return results
+
+
+def _worker_loop(conn, sink, threads: int, every):
+    """A worker process: run the cases the parent sends, one at a time, until it sends None.
+    Unpickling a case (which imports its task's module) is inside the guard too, so a broken
+    import fails that case, not the worker."""
+    _init_worker(sink, threads, every)
+    while True:
+        try:
+            msg = conn.recv_bytes()
+        except (EOFError, OSError):
+            return
+        try:
+            msg = pickle.loads(msg)
+        except Exception as e:  # noqa: BLE001
+            conn.send(("error", CaseError("(a case)", f"cannot unpickle the case: {type(e).__name__}: {e}",
+                                          traceback.format_exc())))
+            continue
+        if msg is None:
+            return
+        case, version, cache, prov, force = msg
+        try:
+            conn.send(("ok", _execute_reporting(case, version, cache, prov, force)))
+        except CaseError as e:
+            conn.send(("error", e))
+
+
+def _died(proc) -> str:
+    code = proc.exitcode
+    why = " (killed: out of memory?)" if code == -9 else (f" (signal {-code})" if code is not None and code < 0 else "")
+    return f"its worker process died, exit code {code}{why}"
+
+
+def _run_pool(todo, version, cache, prov, n, record, every: float, force=False):
+    """``todo`` on ``n`` worker processes of our own (spawned; one Numba thread each), in order.
+
+    Each worker runs one case at a time, so the parent knows which case a worker runs: a
+    worker that dies (out of memory, a crash) fails that case alone and is replaced."""
+    from multiprocessing.connection import wait as wait_any
+    ctx = multiprocessing.get_context("spawn")  # no fork after Numba's threads started
+    printer = _Printer(ctx) if every > 0 else None
+    queue = list(todo)
+    workers = {}  # connection -> [process, case or None]
+
+    def start():
+        parent, child = ctx.Pipe()
+        proc = ctx.Process(target=_worker_loop, args=(child, printer.queue if printer else None, 1, every),
+                           daemon=True, name="hmps-vv-worker")
+        proc.start()
+        child.close()
+        workers[parent] = [proc, None]
+        return parent
+
+    def assign(conn):
+        if queue:
+            c = queue.pop(0)
+            workers[conn][1] = c
+            conn.send_bytes(pickle.dumps((c, version, cache, prov, force)))
+        else:
+            workers[conn][1] = None
+            try:
+                conn.send_bytes(pickle.dumps(None))
+            except OSError:
+                pass
+
+    try:
+        for _ in range(min(n, len(queue))):
+            assign(start())
+        while any(w[1] is not None for w in workers.values()):
+            busy = {conn: w for conn, w in workers.items() if w[1] is not None}
+            sentinels = {w[0].sentinel: conn for conn, w in busy.items()}
+            fresh = set()  # workers given a new case in this round
+            for ready in wait_any(list(busy) + list(sentinels)):
+                conn = sentinels.get(ready, ready)
+                if conn not in workers:
+                    continue  # its process died: handled already in this round
+                proc, case = workers[conn]
+                if case is None:
+                    continue  # handled already in this round
+                try:
+                    status, payload = conn.recv() if conn.poll() else (None, None)
+                except (EOFError, OSError):
+                    status, payload = None, None
+                if status is None:  # the process ended without an answer
+                    if proc.is_alive() and ready is conn:
+                        continue
+                    proc.join(timeout=1.0)
+                    workers[conn][1] = None
+                    if conn in fresh:  # it died before it could have started this case: run it elsewhere
+                        queue.insert(0, case)
+                    else:
+                        record(case, err=CaseError(case.label, _died(proc)))
+                    del workers[conn]
+                    if queue:
+                        assign(start())
+                    continue
+                workers[conn][1] = None
+                if status == "ok":
+                    record(case, rec=payload)
+                else:
+                    record(case, err=payload if payload.label != "(a case)" else
+                           CaseError(case.label, payload.error, payload.trace))
+                assign(conn)
+                fresh.add(conn)
+    except BaseException:  # e.g. Ctrl-C: stop the workers now rather than after their long cases
+        for proc, _ in workers.values():
+            proc.terminate()
+        raise
+    finally:
+        for conn, (proc, _) in workers.items():
+            try:
+                conn.send_bytes(pickle.dumps(None))
+            except OSError:
+                pass
+        for conn, (proc, _) in workers.items():
+            proc.join(timeout=5.0)
+            if proc.is_alive():
+                proc.terminate()
+            conn.close()
+        if printer is not None:
+            printer.close()
+
+
+def _run_dask(todo, version, cache, prov, scheduler, record, force=False):
+    try:
+        from dask.distributed import Client, LocalCluster, as_completed
+    except ImportError as e:
+        raise RuntimeError("the Dask executor needs the optional extra: pip install -e '.[dask]'") from e
+    cluster = None
+    if scheduler == "local":
+        env = {v: "1" for v in THREAD_VARIABLES}
+        cluster = LocalCluster(n_workers=cores(), threads_per_worker=1, processes=True, env=env,
+                               dashboard_address=None)
+    try:
         with Client(cluster if cluster is not None else scheduler) as client:
-            futures = {client.submit(execute, c, version, cache, pure=False): k for k, c in enumerate(cases)}
-            for fut in dask_completed(futures):
-                records[futures[fut]] = fut.result()
-                bar.update()
+            n = len(todo)
+            futures = {client.submit(_execute_reporting, c, version, cache, prov, force, pure=False, priority=n - k): c
+                       for k, c in enumerate(todo)}
+            for fut in as_completed(futures):
+                c = futures[fut]
+                try:
+                    rec = fut.result()
+                except CaseError as e:
+                    record(c, err=e)
+                except Exception as e:  # noqa: BLE001
+                    record(c, err=CaseError(c.label, f"{type(e).__name__}: {e}"))
+                else:
+                    record(c, rec)
+    finally:
         if cluster is not None:
             cluster.close()
-    elif workers > 1:
-        with ProcessPoolExecutor(max_workers=workers) as pool:
-            futures = {pool.submit(execute, c, version, cache): k for k, c in enumerate(cases)}
-            for fut in as_completed(futures):
-                records[futures[fut]] = fut.result()
-                bar.update()
-    else:
-        for k, c in enumerate(cases):
-            bar.set_postfix_str(c.name[:60])
-            records[k] = execute(c, version, cache)
-            bar.update()
-    bar.close()
-    return records
+
+
+def run_cases(cases, workers=1, scheduler: str | None = None, progress: bool = True,
+              desc: str = "cases", force: bool = False) -> list:
+    """Records of all ``cases``, in order (a failed case raises :class:`CaseError`)."""
+    return run_groups({desc: list(cases)}, workers, scheduler, progress, desc=desc, force=force)[desc]

@@ -30,6 +30,12 @@ def out_dir(quick: bool) -> pathlib.Path:
     return reports() / ("quick" if quick else "")
 
 
+def summaries(quick: bool) -> pathlib.Path:
+    """The folder of the study summaries (one JSON file per study) from which the index
+    ``README.md`` next to it is rebuilt."""
+    return out_dir(quick) / "summaries"
+
+
 def output_name(quick: bool, folder: str, name: str) -> str:
     """The name, relative to the reports folder, of an output file of the full or quick set
     (``vtu/x.vtu`` or ``quick/vtu/x.vtu``): what case parameters hold."""

@@ -2,25 +2,36 @@
 
 Each quick study reduces to a few named accuracy ratios with a per-quantity tolerance
 (its module's ``regression(records)``); the second test tier
-(``tests/regression/test_quick_studies.py``) recomputes them and fails if one moves beyond
-its tolerance.  Baselines live in ``tests/baselines/quick_studies.json`` with the commit
-and date they came from, and are regenerated only on purpose:
+(``tests/regression/test_quick_studies.py``, ``make test-regression``) recomputes every
+regression study's quick cases from scratch (in temporary folders, all studies' cases
+together on every core, longest first) and fails if a quantity moves beyond its
+tolerance.  Baselines live in ``tests/baselines/quick_studies.json`` with the commit,
+code version and date they came from, and are regenerated only on purpose::
 
-    python -m studies.harness.regression --regenerate [--only table1_axial,...]
+    python -m studies.harness.regression --regenerate [--only table1_axial,...] [--workers N]
+
+Comparing what the case cache holds now (e.g. after ``make studies-quick``) with the
+baselines, without computing anything::
+
+    python -m studies.harness.regression --check [--only ...] [--any-version]
+    (or: python -m studies regression --check; make check-regression)
 
 Tolerances: HMPS ratios 5e-4 relative (the static solvers stop at a residual of 1e-4
 and a read-out change of 1e-6; 5e-4 leaves room for round-off of other machines and
-BLAS builds, and is still far below any physical effect studied); FEM ratios 1e-4
-(direct solves); observed orders 0.02 absolute; step counts 5 % (they depend on where
-in a window the criterion is met); outcomes (result / clear error) and mode counts exactly.
+BLAS builds and Numba thread counts, and is still far below any physical effect studied);
+FEM ratios 1e-4 (direct solves); observed orders 0.02 absolute; step counts 5 % (they
+depend on where in a window the criterion is met); outcomes (result / clear error) and
+mode counts exactly.
 """
 import argparse
-import json
+import math
+import sys
 
-from . import registry
-from .executor import run_cases
+from . import jsonio, paths, registry
+from .cases import code_version, load_cached
+from .executor import run_groups
 from .paths import ROOT
-from .report import provenance
+from .report import provenance_of_run
 
 BASELINES = ROOT / "tests" / "baselines" / "quick_studies.json"
 HMPS_RTOL, FEM_RTOL, ORDER_ATOL, STEPS_RTOL = 5e-4, 1e-4, 0.02, 0.05
@@ -36,41 +47,140 @@ def absolute(value, atol) -> dict:
     return {"value": float(value), "atol": atol}
 
 
-def regression_studies() -> list:
-    """The studies that define regression quantities."""
-    return [n for n in registry.STUDIES if hasattr(registry.module(n), "regression")]
+def regression_studies(errors: dict | None = None) -> list:
+    """The studies that define regression quantities.  A study that cannot be imported raises,
+    or, given ``errors``, is recorded there (name -> message) and left out."""
+    out = []
+    for n in registry.STUDIES:
+        try:
+            module = registry.module(n)
+        except Exception as e:  # noqa: BLE001
+            if errors is None:
+                raise
+            errors[n] = f"{type(e).__name__}: {e}"
+            continue
+        if hasattr(module, "regression"):
+            out.append(n)
+    return out
 
 
-def compute(study: str, progress: bool = False) -> dict:
+def compute_all(studies, workers="auto", progress: bool = False) -> dict:
+    """``{study: quantities}`` of the quick studies, their cases run together (cached ones read back)."""
+    modules = {s: registry.module(s) for s in studies}
+    records = run_groups({s: m.cases(True) for s, m in modules.items()}, workers, progress=progress, desc="regression")
+    return {s: modules[s].regression(records[s]) for s in studies}
+
+
+def compute(study: str, progress: bool = False, workers=1) -> dict:
     """Regression quantities of one quick study, from its cases (cached ones read back)."""
-    module = registry.module(study)
-    return module.regression(run_cases(module.cases(True), progress=progress, desc=study))
+    return compute_all([study], workers, progress)[study]
 
 
-def check(value: float, baseline: dict) -> bool:
+def check(value, baseline: dict) -> bool:
+    """True if ``value`` is within the baseline's tolerance (a missing value never is)."""
+    if value is None or (isinstance(value, float) and math.isnan(value)):
+        return False
     if "atol" in baseline:
         return abs(value - baseline["value"]) <= baseline["atol"]
     return abs(value - baseline["value"]) <= baseline["rtol"] * abs(baseline["value"])
 
 
+def compare(study: str, got: dict, baselines: dict) -> list:
+    """Problems of one study's quantities against its baseline (empty: it matches)."""
+    base = baselines[study]["quantities"]
+    out = [f"{k}: new quantity (not in the baseline)" for k in got if k not in base]
+    out += [f"{k}: missing (in the baseline)" for k in base if k not in got]
+    for k in base:
+        if k in got and not check(got[k]["value"], base[k]):
+            tol = f"atol {base[k]['atol']:g}" if "atol" in base[k] else f"rtol {base[k]['rtol']:g}"
+            out.append(f"{k}: {got[k]['value']!r} against baseline {base[k]['value']!r} ({tol})")
+    return out
+
+
 def load_baselines() -> dict:
-    return json.loads(BASELINES.read_text())
+    return jsonio.read_json(BASELINES) or {}
 
 
-def regenerate(studies):
-    data = load_baselines() if BASELINES.exists() else {}
-    prov = provenance(0.0)
+def cached_records(study: str, any_version: bool = False):
+    """(records, missing case names) of the quick cases of ``study`` in the current cache, of the
+    current code version (or, ``any_version``, whatever version each file holds)."""
+    version, cache = code_version(), paths.cache()
+    cases = registry.module(study).cases(True)
+    if any_version:
+        records = [r if isinstance(r := jsonio.read_json(c.path(cache)), dict)
+                   and r.get("params") == jsonio.roundtrip(c.params) else None for c in cases]
+    else:
+        records = [load_cached(c, version, cache) for c in cases]
+    missing = [c.name for c, r in zip(cases, records) if r is None]
+    return (None, missing) if missing else (records, [])
+
+
+def check_cache(studies, any_version: bool = False) -> int:
+    """Compare the cached quick records with the baselines, computing nothing; 0 if all match."""
+    baselines, bad = load_baselines(), 0
+    print(f"cache {paths.cache()}, code version {code_version()}"
+          f"{' (records of any code version accepted)' if any_version else ''}, "
+          f"baselines {BASELINES.relative_to(ROOT)}")
     for s in studies:
-        data[s] = {"origin": f"quick study, commit {prov['commit']}, {prov['date']}, {prov['machine']}",
-                   "quantities": compute(s, progress=True)}
-    BASELINES.parent.mkdir(parents=True, exist_ok=True)
-    BASELINES.write_text(json.dumps(data, indent=1, sort_keys=True) + "\n")
+        if s not in baselines:
+            print(f"{s}: NO BASELINE")
+            bad += 1
+            continue
+        records, missing = cached_records(s, any_version)
+        if records is None:
+            print(f"{s}: NOT IN THE CACHE ({len(missing)} of its quick cases missing"
+                  f"{'' if any_version else ' for this code version'}; run `python -m studies run {s} --quick`)")
+            bad += 1
+            continue
+        versions = sorted({r.get("code_version") for r in records})
+        if any_version and versions != [code_version()]:
+            print(f"{s}: records of code version(s) {', '.join(map(str, versions))}")
+        problems = compare(s, registry.module(s).regression(records), baselines)
+        n = len(baselines[s]["quantities"])
+        print(f"{s}: {'ok' if not problems else 'MOVED'} ({n - len(problems)} of {n} quantities within tolerance)")
+        for p in problems:
+            print(f"    {p}")
+        bad += bool(problems)
+    return 1 if bad else 0
+
+
+def regenerate(studies, workers="auto"):
+    data = load_baselines() if BASELINES.exists() else {}
+    prov = provenance_of_run()
+    version = code_version()
+    got = compute_all(studies, workers, progress=True)
+    for s in studies:
+        data[s] = {"origin": f"quick study, commit {prov['commit']}{' (dirty)' if prov['dirty'] else ''}, code "
+                             f"{version}, {prov['date']}, {prov['machine']}",
+                   "quantities": got[s]}
+    jsonio.write_json(BASELINES, data, indent=1, sort_keys=True)
     print(f"wrote {BASELINES}")
 
 
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(prog="python -m studies.harness.regression", description=__doc__.splitlines()[0])
+    mode = p.add_mutually_exclusive_group(required=True)
+    mode.add_argument("--check", action="store_true",
+                      help="compare the quick records in the case cache with the baselines (computes nothing)")
+    mode.add_argument("--regenerate", action="store_true", help="recompute the quick studies and rewrite baselines")
+    p.add_argument("--only", default="", help="comma-separated studies (default: every regression study)")
+    p.add_argument("--any-version", action="store_true",
+                   help="for --check: accept cached records of an older code version (to see what moved)")
+    p.add_argument("--workers", default="auto", help="for --regenerate: worker processes, N or auto")
+    args = p.parse_args(argv)
+    broken = {}
+    valid = regression_studies(broken)
+    for n, e in broken.items():
+        print(f"{n}: CANNOT BE IMPORTED ({e})")
+    names = [s for s in args.only.split(",") if s] or valid
+    unknown = [s for s in names if s not in valid]
+    if unknown:
+        p.exit(2, f"{p.prog}: not regression studies: {', '.join(unknown)}; valid: {', '.join(valid)}\n")
+    if args.check:
+        return max(check_cache(names, args.any_version), 1 if broken and not args.only else 0)
+    regenerate(names, args.workers if args.workers == "auto" else int(args.workers))
+    return 0
+
+
 if __name__ == "__main__":
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--regenerate", action="store_true", required=True)
-    p.add_argument("--only", default="")
-    names = [s for s in p.parse_args().only.split(",") if s] or regression_studies()
-    regenerate(names)
+    sys.exit(main())

@@ -16,7 +16,7 @@ import pandas as pd
 from ..adapters.tasks import hmps_static
 from ..harness.cases import Case
 from ..harness.regression import STEPS_RTOL, rel
-from ..harness.report import save_figure, write_table
+from ..harness.report import log_axis, save_figure, write_table
 from ..settings import RE_FACTOR
 
 STUDY = "fig3_viscosity"
@@ -48,26 +48,39 @@ def summarize(records) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
+COLUMNS = {"nu_mps": "nu_MPS [m²/s]", "steps": "steps to converge", "sim_time_s": "simulated time [s]",
+           "dt_s": "time step [s]", "tip_m": "tip deflection [m]",
+           "error_vs_equilibrium": "tip / equilibrium - 1", "wall_s": "wall time [s]"}
+
+
 def report(records, quick: bool):
     df = summarize(records)
     best = df.loc[df.steps.idxmin()]
     l0 = records[0]["params"]["scene_args"]["l0"]
-    fig, (a, b) = plt.subplots(1, 2, figsize=(11, 4))
+    fig, (a, b) = plt.subplots(1, 2, figsize=(11, 4), layout="constrained")
     for rec in records[:-1]:
         h = rec["result"]["history"]
-        a.plot(np.array(h["t"]) * 1e3, -np.array(h["value"]) * 1e9, label=f"nu = {rec['params']['nu_mps']:g} m²/s")
+        a.plot(np.array(h["t"]) * 1e3, -np.array(h["value"]) * 1e9,
+               label=f"nu_MPS = {rec['params']['nu_mps']:g} m²/s")
     a.axhline(records[-1]["result"]["readouts"]["tip"] * 1e9, color="k", ls=":", label="equilibrium (ADR)")
-    a.set(xlabel="time [ms]", ylabel="tip deflection [nm]", title=f"DR, cantilever L = 0.16 m, l0 = {l0 * 1e3:g} mm")
+    a.set(xlabel="time [ms]", ylabel="tip deflection [nm]",
+          title=f"dynamic relaxation, cantilever L = 0.16 m, l0 = {l0 * 1e3:g} mm")
     a.legend(fontsize=8)
     b.loglog(df.nu_mps, df.steps, "o-")
-    b.loglog([best.nu_mps], [best.steps], "r*", ms=14, label=f"fastest: nu = {best.nu_mps:g} m²/s")
-    b.set(xlabel="nu_MPS [m²/s]", ylabel="steps to converge")
-    b.legend()
+    b.loglog([best.nu_mps], [best.steps], "r*", ms=14, label=f"fastest: nu_MPS = {best.nu_mps:g} m²/s")
+    # the sweep spans less than a decade: plain numbers at 1-2-5 ticks, no labelled minor ticks
+    b.set_ylim(df.steps.min() / 1.25, df.steps.max() * 1.25)
+    log_axis(b, "x")
+    log_axis(b, "y")
+    b.set(xlabel="nu_MPS [m²/s]", ylabel="steps to converge", title="cost of convergence against viscosity")
+    b.grid(alpha=0.3)
+    b.legend(fontsize=8)
     reading = (f"Dynamic relaxation of the cantilever (l0 = {l0 * 1e3:g} mm): nu_MPS = {best.nu_mps:g} m²/s "
                f"converges fastest ({int(best.steps)} steps); every run ends within "
                f"{df.error_vs_equilibrium.abs().max():.1e} of the equilibrium.")
-    return [write_table(df, STUDY, reading, quick, "Converged: read-out change < 1e-6 over a window and residual < 1e-4."),
-            save_figure(fig, STUDY, reading, quick)]
+    note = ("Converged: read-out change < 1e-6 over a window and residual < 1e-4. Equilibrium: adaptive DR of the "
+            "same model to a residual of 1e-8 (no FEM in this comparison).")
+    return [write_table(df, STUDY, reading, quick, note, columns=COLUMNS), save_figure(fig, STUDY, reading, quick)]
 
 
 def regression(records) -> dict:

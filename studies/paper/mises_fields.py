@@ -51,14 +51,22 @@ def cases(quick: bool):
 
 
 def mises_picture(rec, quick):
+    """The mid-plane particles as squares of their spacing, coloured by von Mises."""
     sl = rec["result"]["slice"]
     x, z, vm = (np.array(sl[k]) for k in ("x", "z", "von_mises"))
     scene = rec["params"]["scene"]
-    fig, ax = plt.subplots(figsize=(9, 2.8 if scene != "shear_block" else 5))
-    sc = ax.scatter(x * 1e3, z * 1e3, c=vm / 1e6, s=12, cmap="jet", marker="s")
-    fig.colorbar(sc, ax=ax, label="von Mises [MPa]")
-    ax.set(xlabel="x [mm]", ylabel="z [mm]", aspect="equal",
-           title=f"{scene}, l0 = {rec['params']['scene_args']['l0'] * 1e3:g} mm, mid-plane y = Ly/2")
+    l0 = rec["params"]["scene_args"]["l0"]
+    x0, x1, z0, z1 = (x.min() - l0 / 2) * 1e3, (x.max() + l0 / 2) * 1e3, (z.min() - l0 / 2) * 1e3, (z.max() + l0 / 2) * 1e3
+    slender = (x1 - x0) > 2.5 * (z1 - z0)
+    fig, ax = plt.subplots(figsize=(9, 3.2) if slender else (6, 5), layout="constrained")
+    ax.set(xlim=(x0, x1), ylim=(z0, z1), aspect="equal")
+    fig.canvas.draw()  # the layout fixes the size of one spacing in points
+    side = abs(ax.transData.transform((l0 * 1e3, 0))[0] - ax.transData.transform((0, 0))[0]) * 72 / fig.dpi
+    sc = ax.scatter(x * 1e3, z * 1e3, c=vm / 1e6, s=(0.9 * side) ** 2, cmap="jet", marker="s", linewidths=0)
+    fig.colorbar(sc, ax=ax, label="von Mises [MPa]", orientation="horizontal" if slender else "vertical",
+                 shrink=0.6 if slender else 0.9, aspect=40 if slender else 20)
+    ax.set(xlabel="x [mm]", ylabel="z [mm]",
+           title=f"{scene.replace('_', ' ')}: von Mises on the mid-plane y = Ly/2, l0 = {l0 * 1e3:g} mm")
     reading = (f"{scene}: von Mises on the mid-plane, {vm.min() / 1e6:.3g} to {vm.max() / 1e6:.3g} MPa "
                f"(fields in reports/{'quick/' if quick else ''}vtu/{scene}.vtu).")
     return save_figure(fig, f"mises_{scene}", reading, quick)
@@ -69,7 +77,7 @@ def compare_profiles(hm, fems, quick):
     sl = hm["result"]["slice"]
     x, z = np.array(sl["x"]), np.array(sl["z"])
     u, vm = np.array(sl["u"]), np.array(sl["von_mises"])
-    fig, (d, s) = plt.subplots(1, 2, figsize=(12, 3.8))
+    fig, (d, s) = plt.subplots(1, 2, figsize=(12, 3.8), layout="constrained")
     rows = []
     for rec, label in zip(fems, ("top fibre", "centre line")):
         pts = np.array(rec["params"]["points"])
@@ -83,6 +91,8 @@ def compare_profiles(hm, fems, quick):
         mid = len(pts) // 2
         rows.append({"line": label, "x_mm": pts[mid, 0] * 1e3, "hmps_uz": u[sel[mid], 2], "fem_uz": fu[mid, 2],
                      "hmps_vm": vm[sel[mid]], "fem_vm": fvm[mid], "vm_ratio": vm[sel[mid]] / fvm[mid]})
+    fig.suptitle(f"Cantilever L = {a['length']:g} m, l0 = {a['l0'] * 1e3:g} mm, P = {a['force']:g} N: HMPS particles "
+                 "against FEM at the same points", fontsize=10)
     d.set(xlabel="x [mm]", ylabel="deflection [µm]", title="centre-line deflection")
     s.set(xlabel="x [mm]", ylabel="von Mises [MPa]", title="von Mises along the beam")
     d.legend(fontsize=8)
@@ -91,11 +101,17 @@ def compare_profiles(hm, fems, quick):
     top = df.iloc[0]
     reading = (f"Cantilever L = 0.16 m, l0 = {a['l0'] * 1e3:g} mm, P = {a['force']:g} N: at mid-span the top-fibre "
                f"von Mises of HMPS is {top['vm_ratio']:.3f} x FEM's; HMPS deflects more (it is soft in bending).")
+    note = ("Mid-span values. FEM: Hex2 on one mesh (h = 4 mm), von Mises averaged over the element containing the "
+            "point; a pointwise profile on one mesh has no Richardson estimate, so no FEM GCI is given here (the "
+            "tip deflection's GCI on this beam is in table3_spacing).")
+    columns = {"line": "line", "x_mm": "x [mm]", "hmps_uz": "HMPS u_z [m]", "fem_uz": "FEM u_z [m]",
+               "hmps_vm": "HMPS von Mises [Pa]", "fem_vm": "FEM von Mises [Pa]", "vm_ratio": "von Mises HMPS / FEM"}
     return [save_figure(fig, "compare_cantilever", reading, quick),
-            write_table(df, "compare_cantilever", reading, quick, "Mid-span values; FEM Hex2 h = 4 mm, von Mises averaged over the element containing the point.")]
+            write_table(df, "compare_cantilever", reading, quick, note, columns=columns)]
 
 
 def report(records, quick: bool):
+    """The HMPS-vs-FEM profiles first (the claim), then the von Mises picture of each scene."""
     n = len(scenes(quick))
     outs = [mises_picture(rec, quick) for rec in records[:n]]
-    return outs + compare_profiles(records[n - 1], records[n:], quick)
+    return compare_profiles(records[n - 1], records[n:], quick) + outs

@@ -12,7 +12,7 @@ import pandas as pd
 from ..adapters.tasks import fem_case, hmps_static
 from ..harness.cases import Case
 from ..harness.regression import HMPS_RTOL, rel
-from ..harness.report import save_figure, write_table
+from ..harness.report import log_axis, save_figure, write_table
 
 STUDY = "radius_sweep"
 RADII = (2.1, 2.5, 3.0, 3.5, 4.0)
@@ -41,31 +41,54 @@ def summarize(records) -> pd.DataFrame:
         group, fem = records[k:k + len(RADII)], records[k + len(RADII)]
         k += len(RADII) + 1
         ref = fem["result"]["readouts"][q]["value"]
+        gci = fem["result"]["readouts"][q]["gci"]
         for rec in group:
             r = rec["result"]
             rows.append({"scene": scene, "l0_mm": args["l0"] * 1e3, "re/l0": rec["params"]["re_factor"],
-                         "readout": q, "hmps": r["readouts"][q], "fem": ref, "hmps/FEM": r["readouts"][q] / ref,
-                         "neighbours": r["pairs_per_particle"], "steps": r["stats"]["steps"],
-                         "wall_s": rec["wall_time"]})
+                         "readout": q, "hmps": r["readouts"][q], "fem": ref, "fem_gci": gci,
+                         "hmps/FEM": r["readouts"][q] / ref, "neighbours": r["pairs_per_particle"],
+                         "steps": r["stats"]["steps"], "wall_s": rec["wall_time"]})
     return pd.DataFrame(rows)
+
+
+COLUMNS = {"scene": "scene", "l0_mm": "l0 [mm]", "re/l0": "re / l0", "readout": "read-out",
+           "hmps": "HMPS [m]", "fem": "FEM [m]", "fem_gci": "FEM GCI", "hmps/FEM": "HMPS / FEM",
+           "neighbours": "neighbours per particle", "steps": "ADR steps", "wall_s": "wall time [s]"}
+
+
+def curve_label(scene: str, args: dict) -> str:
+    """A curve's scene with its size and spacing."""
+    size = f"L = {args['length']:g} m, " if "length" in args else ""
+    return f"{scene.replace('_', ' ')} ({size}l0 = {args['l0'] * 1e3:g} mm)"
 
 
 def report(records, quick: bool):
     df = summarize(records)
-    fig, axes = plt.subplots(1, 3, figsize=(13, 3.6))
-    for scene, g in df.groupby("scene"):
-        axes[0].plot(g["re/l0"], g["hmps/FEM"], "o-", label=scene)
-        axes[1].plot(g["re/l0"], g["neighbours"], "o-", label=scene)
-        axes[2].plot(g["re/l0"], g["wall_s"], "o-", label=scene)
+    fig, axes = plt.subplots(1, 3, figsize=(14, 4), layout="constrained")
+    for (scene, args, q, _), marker in zip(scenes(), "os"):
+        g = df[df.scene == scene]
+        label = curve_label(scene, args)
+        axes[0].plot(g["re/l0"], g["hmps/FEM"], marker + "-", label=label)
+        axes[1].plot(g["re/l0"], g["neighbours"], marker + "-", label=label)
+        axes[2].semilogy(g["re/l0"], g["wall_s"], marker + "-", label=label)
     axes[0].axhline(1, color="k", lw=0.5)
-    for ax, lab in zip(axes, ("HMPS / FEM", "neighbours per particle", "wall time [s]")):
-        ax.set(xlabel="re / l0", ylabel=lab)
-        ax.legend(fontsize=8)
+    titles = ("accuracy: HMPS against FEM of the same problem", "cost: neighbours per particle",
+              "cost: wall time of the static solve (ADR)")
+    for ax, lab, title in zip(axes, ("HMPS / FEM (tip or elongation)", "neighbours per particle",
+                                     "wall time [s]"), titles):
+        ax.set(xlabel="influence radius re / l0", ylabel=lab, xticks=RADII)
+        ax.set_title(title, fontsize=10)
+        ax.grid(alpha=0.3)
+    log_axis(axes[2], "y")
+    axes[0].legend(fontsize=8)
     c = df[df.scene == "cantilever"]
     reading = (f"Cantilever L = 0.08 m: HMPS/FEM goes from {c['hmps/FEM'].iloc[0]:.3f} at re = 2.1 l0 to "
                f"{c['hmps/FEM'].iloc[-1]:.3f} at 4.0 l0, with {c['neighbours'].iloc[0]:.0f} to "
                f"{c['neighbours'].iloc[-1]:.0f} neighbours per particle: a larger re is softer in bending and dearer.")
-    return [write_table(df, STUDY, reading, quick, "Solver: adaptive DR with the physical mass; FEM: Hex2, Richardson over three meshes."),
+    note = ("Read-outs: cantilever tip deflection, axial-bar elongation delta. Solver: adaptive DR with the physical "
+            "mass. FEM: Hex2, Richardson over three meshes; FEM GCI = its estimated relative error. Wall times "
+            "depend on the machine and the load on it.")
+    return [write_table(df, STUDY, reading, quick, note, columns=COLUMNS),
             save_figure(fig, STUDY, reading, quick)]
 
 

@@ -60,6 +60,11 @@ def summarize(records) -> pd.DataFrame:
     return pd.DataFrame([describe(r) for r in records])
 
 
+COLUMNS = {"case": "case", "method": "method", "outcome": "outcome", "error": "error",
+           "read-out": "read-out [m]", "read-out/theory": "read-out / theory", "message": "message",
+           "wall_s": "wall time [s]"}
+
+
 def report(records, quick: bool):
     df = summarize(records)
     silent = int((df.outcome == "silent non-finite").sum())
@@ -70,7 +75,9 @@ def report(records, quick: bool):
                f"{low['read-out/theory'].iloc[0]:.3f}, every solver stops on the crushed bar within "
                f"{df[df.case.str.contains('axial')].wall_s.max():.2f} s.")
     return [write_table(df, STUDY, reading, quick,
-                        "Theory: Euler-Bernoulli tip deflection (cantilever), P L/(E A) (bar); nk unless stated.")]
+                        "Theory: Euler-Bernoulli tip deflection (cantilever), P L/(E A) (bar); nk unless stated. "
+                        "Read-out: the scene's monitored displacement; blank where the run ended in an error. "
+                        "Messages cut at 160 characters.", columns=COLUMNS)]
 
 
 def regression(records) -> dict:

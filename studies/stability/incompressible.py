@@ -14,7 +14,7 @@ import pandas as pd
 from ..adapters.tasks_stability import fem_incompressible, hmps_outcome
 from ..harness.cases import Case
 from ..harness.regression import FEM_RTOL, HMPS_RTOL, rel
-from ..harness.report import write_table
+from ..harness.report import span, write_table
 
 STUDY = "stability_incompressible"
 NUS = (0.3, 0.45, 0.49, 0.499)
@@ -52,17 +52,24 @@ def summarize(records) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
+COLUMNS = {"scene": "scene", "nu": "nu", "outcome": "outcome", "hmps": "HMPS [m]", "fem_sri": "FEM Hex2-SRI [m]",
+           "hmps/fem_sri": "HMPS / Hex2-SRI", "hex2_full/sri": "Hex2 full / SRI", "hex1_full/sri": "Hex1 full / SRI",
+           "fem_refine": "FEM mesh refinement", "hmps_iterations": "HMPS Krylov iterations"}
+
+
 def report(records, quick: bool):
     df = summarize(records)
     hi = df[df.nu == df.nu.max()]
-    reading = (f"HMPS/FEM(Hex2-SRI) spans {df['hmps/fem_sri'].min():.3f}-{df['hmps/fem_sri'].max():.3f} over nu "
-               f"{df.nu.min():g}-{df.nu.max():g} (every HMPS run finite); at nu = {df.nu.max():g} full-integration "
-               f"Hex2 gives {hi['hex2_full/sri'].min():.3f}-{hi['hex2_full/sri'].max():.3f} and Hex1 "
-               f"{hi['hex1_full/sri'].min():.3f}-{hi['hex1_full/sri'].max():.3f} of the SRI answer; at nu = 0.3 "
-               f"Hex2 full/SRI = {df[df.nu == 0.3]['hex2_full/sri'].min():.4f}-{df[df.nu == 0.3]['hex2_full/sri'].max():.4f}.")
-    note = ("FEM on one mesh (the finest listed), no extrapolation: the ratios compare elements on the same mesh. "
-            "Cantilever read-out: tip; shear block: delta. One material per body: no stiffness-contrast case.")
-    return [write_table(df, STUDY, reading, quick, note)]
+    reading = (f"HMPS/FEM(Hex2-SRI) spans {span(df['hmps/fem_sri'], '.3f')} over nu "
+               f"{span(df.nu)} (every HMPS run finite); at nu = {df.nu.max():g} full-integration "
+               f"Hex2 gives {span(hi['hex2_full/sri'], '.3f')} and Hex1 "
+               f"{span(hi['hex1_full/sri'], '.3f')} of the SRI answer; at nu = 0.3 "
+               f"Hex2 full/SRI = {span(df[df.nu == 0.3]['hex2_full/sri'], '.4f')}.")
+    note = ("FEM on one mesh (the finest listed), no extrapolation, hence no FEM GCI: the ratios compare elements "
+            "on the same mesh, so the locking of full integration shows against SRI; HMPS / SRI includes the FEM "
+            "discretization error of that mesh. Cantilever read-out: tip; shear block: delta. One material per body: "
+            "no stiffness-contrast case.")
+    return [write_table(df, STUDY, reading, quick, note, columns=COLUMNS)]
 
 
 def regression(records) -> dict:

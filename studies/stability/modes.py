@@ -79,24 +79,54 @@ def summarize(records) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
+def display_name(column: str) -> str:
+    """A column of :func:`summarize` as the table shows it (with units)."""
+    fixed = {"E_a/E": "E_a / E", "free_near_zero": "free cube: near-zero modes",
+             "free_spurious_all": "free cube: spurious modes",
+             "free_lowest_spurious_kHz": "free cube: lowest spurious [kHz]",
+             "free_lowest_physical_kHz": "free cube: lowest physical [kHz]",
+             "free_fem_lowest_kHz": "free cube: FEM lowest [kHz]"}
+    if column in fixed:
+        return fixed[column]
+    tag, _, what = column.partition("_")
+    tag = tag.replace("=", " = ").replace("mm", " mm")
+    what = {"spurious_in_lowest_12": "spurious in lowest 12", "f1/FEM": "f1 / FEM",
+            "tip/FEM": "tip / FEM"}.get(what, what)
+    return f"cantilever {tag}: {what}"
+
+
 def report(records, quick: bool):
     df = summarize(records)
     fem_f, fem_tips = fem_summary(records)
+    fem_gci = {r["params"]["scene_args"]["l0"]: r["result"]["readouts"]["tip"]["gci"]
+               for r in records if r["task"] == "fem_reference"}
     fem_tip = fem_tips[min(fem_tips)]
     tags = [c[:-8] for c in df.columns if c.endswith("_tip/FEM")]
     fine = tags[-1]
-    fig, (a, b) = plt.subplots(1, 2, figsize=(11, 4))
-    x = df["E_a/E"].replace(0, np.nan)
+    fig, (a, b) = plt.subplots(1, 2, figsize=(11, 4), layout="constrained")
+    # E_a = 0 (the paper's method) drawn one decade left of the smallest E_a > 0, its tick labelled 0
+    ea = df["E_a/E"].to_numpy(dtype=float)
+    zero_at = ea[ea > 0].min() / 10 if (ea > 0).any() else 1e-3
+    x = np.where(ea > 0, ea, zero_at)
+    ticks = [zero_at] + [t for t in (1e-3, 1e-2, 0.1, 1.0, 10.0) if ea[ea > 0].min() <= t <= ea.max()]
+    labels = ["0"] + [f"{t:g}" for t in ticks[1:]]
     for t in tags:
-        a.semilogx(x, df[f"{t}_tip/FEM"], "o-", label=f"tip / FEM, {t}")
-        a.semilogx(x, df[f"{t}_f1/FEM"], "s--", label=f"f1 / FEM, {t}")
-    a.set(xlabel="E_a / E (E_a = 0 not shown on log axis; see table)", ylabel="HMPS / FEM",
-          title="cantilever L/h = 4: accuracy")
-    a.legend(fontsize=7)
-    b.semilogx(x, df.free_near_zero, "o-", label="near-zero modes, free 6^3 cube")
-    b.semilogx(x, df[f"{fine}_spurious_in_lowest_12"], "s-", label=f"spurious in lowest 12, cantilever {fine}")
-    b.set(xlabel="E_a / E", ylabel="count", title="spurious-mode suppression")
-    b.legend(fontsize=7)
+        name = display_name(f"{t}_x").split(":")[0].replace("cantilever ", "")
+        a.semilogx(x, df[f"{t}_tip/FEM"], "o-", label=f"tip deflection / FEM, {name}")
+        a.semilogx(x, df[f"{t}_f1/FEM"], "s--", label=f"first frequency / FEM, {name}")
+    a.axhline(1, color="k", lw=0.5)
+    a.set(ylabel="HMPS / FEM", title="cantilever L/h = 4: accuracy against stabilization")
+    b.semilogx(x, df.free_near_zero, "o-", label="near-zero non-rigid modes, free 6x6x6 cube")
+    fine_name = display_name(f"{fine}_x").split(":")[0].replace("cantilever ", "")
+    b.semilogx(x, df[f"{fine}_spurious_in_lowest_12"], "s-",
+               label=f"spurious modes among the lowest 12, cantilever {fine_name}")
+    b.set(ylabel="number of modes", title="spurious-mode suppression")
+    for ax in (a, b):
+        ax.set_xticks(ticks, labels)
+        ax.minorticks_off()
+        ax.set_xlabel("stabilization E_a / E (0: the paper's method, no stabilization)")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7)
     r0, r1 = df.iloc[0], df[df["E_a/E"] == 0.1].iloc[0]
     reading = (f"At E_a = 0 the free 6^3 cube has {int(r0.free_near_zero)} near-zero non-rigid modes (lowest "
                f"{r0.free_lowest_spurious_kHz:.1f} kHz against FEM's first {r0.free_fem_lowest_kHz:.0f} kHz) and the "
@@ -106,10 +136,13 @@ def report(records, quick: bool):
                f"{df.iloc[-1][f'{fine}_tip/FEM']:.3f} at E_a/E = 0, 0.1, {df.iloc[-1]['E_a/E']:g} and f1/FEM "
                f"{r0[f'{fine}_f1/FEM']:.3f} -> {r1[f'{fine}_f1/FEM']:.3f}.")
     note = (f"FEM: Hex2, consistent mass, lowest frequencies {', '.join(f'{f:.0f}' for f in fem_f[:6])} Hz; "
-            f"FEM tip (Richardson, finest spacing's scene) {fem_tip:.4e} m; each spacing against its own scene's FEM. "
+            f"FEM tip (Richardson, finest spacing's scene) {fem_tip:.4e} m; each spacing against its own scene's FEM "
+            "(GCI " + ", ".join(f"{gci:.2%} at l0 = {l0 * 1e3:g} mm" for l0, gci in sorted(fem_gci.items())
+                                 if gci is not None) + "). "
             "Cantilever L = 0.04 m, depth 0.01 m, 4 clamped layers "
             "behind the span, re = 2.1 l0. f1: the lowest mode classified physical.")
-    return [write_table(df, STUDY, reading, quick, note), save_figure(fig, STUDY, reading, quick)]
+    columns = {c: display_name(c) for c in df.columns}
+    return [write_table(df, STUDY, reading, quick, note, columns=columns), save_figure(fig, STUDY, reading, quick)]
 
 
 def regression(records) -> dict:

@@ -47,15 +47,26 @@ def summarize(records) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
+COLUMNS = {"nu_mps": "nu_MPS [m²/s]", "outcome": "outcome", "steps": "steps", "dt_s": "time step [s]",
+           "error_vs_nk": "tip / nk - 1", "tip_at_stop/nk": "abs(tip) at stop / nk",
+           "residual_at_stop": "residual at stop (relative)", "readout_change_at_stop": "read-out change at stop",
+           "wall_s": "wall time [s]"}
+
+
 def report(records, quick: bool):
     df = summarize(records)
     conv = df[df.outcome == "converged"]
-    reading = (f"DR converged within {MAX_STEPS} steps for nu_MPS = {conv.nu_mps.min():g}-{conv.nu_mps.max():g} m^2/s "
+    span = (f"{conv.nu_mps.min():g}" if conv.nu_mps.min() == conv.nu_mps.max()
+            else f"{conv.nu_mps.min():g}-{conv.nu_mps.max():g}") if len(conv) else ""
+    reading = (f"DR converged within {MAX_STEPS} steps for nu_MPS = {span} m^2/s "
                f"(fastest {conv.nu_mps[conv.steps.idxmin()]:g} m^2/s, {int(conv.steps.min())} steps; largest error vs nk "
                f"{conv.error_vs_nk.abs().max():.1e}); {int((df.outcome != 'converged').sum())} of {len(df)} values did not "
                f"converge within the budget." if len(conv) else f"DR converged for no nu_MPS within {MAX_STEPS} steps.")
     return [write_table(df, STUDY, reading, quick, "Converged: read-out change < 1e-6 over a window and residual "
-                                                   "< 1e-4; 'did not converge' = NotConvergedError at the budget.")]
+                                                   "< 1e-4; NotConvergedError = not converged within the budget "
+                                                   "(the tip / nk - 1 column is then blank). Reference: Newton–Krylov "
+                                                   "on the same model (no FEM in this comparison).",
+                        columns=COLUMNS)]
 
 
 def regression(records) -> dict:
