@@ -7,7 +7,8 @@ from studies.adapters import run_fem, run_hmps
 from studies.scenes import SCENES, midspan_beam
 
 COARSE = {"axial_bar": {"l0": 5e-3}, "shear_block": {"l0": 2.5e-3}, "cantilever": {"l0": 4e-3, "length": 0.04},
-          "midspan_beam": {"l0": 4e-3, "span": 0.04}, "elastica_cantilever": {"l0": 4e-3, "length": 0.04}}
+          "midspan_beam": {"l0": 4e-3, "span": 0.04}, "elastica_cantilever": {"l0": 4e-3, "length": 0.04},
+          "bar": {"l0": 2.5e-3}, "shear": {"l0": 4e-3}, "beam": {"l0": 4e-3, "length": 0.04}}
 
 
 @pytest.mark.parametrize("name", sorted(SCENES))
@@ -22,24 +23,22 @@ def test_scene_builds_for_particles_and_fem(name):
 
 
 @pytest.mark.parametrize("supports", ["pin-pin", "pin-roller"])
-def test_line_supports_hold_one_particle_row(supports):
+def test_pins_are_mean_supports_of_the_end_slabs(supports):
+    """A pin holds the mean displacement of its end slab (one constraint per held component,
+    over every particle of the slab), on both solvers; no particle is held outright."""
     scene = midspan_beam(l0=4e-3, span=0.04, supports=supports)
     model = run_hmps.build_model(scene)
-    held_x = (model.mask[:, 0] == 0).sum()
-    assert held_x == (5 if supports == "pin-roller" else 10)  # 5 particles per row across the width
+    assert (model.mask != 0).all()
+    comps = sorted(c for _, c in model.mean_constraints)
+    assert comps == ([0, 2, 2] if supports == "pin-roller" else [0, 0, 2, 2])
+    slab = round(8e-3 / 4e-3) * 5 * 5  # the 8 mm slab: 2 layers of 5 x 5 particles
+    assert all(idx.size == slab for idx, _ in model.mean_constraints)
+    fem = run_fem.build_model(scene, h=scene.l0, element="hexs2")
+    assert len(fem.constraints) == len(comps)
+    for dofs, w in fem.constraints:
+        assert w.sum() == pytest.approx(1.0)  # consistent weights (serendipity corners are negative)
 
 
 def test_unknown_support_kind():
     with pytest.raises(InputError, match="^supports"):
         midspan_beam(supports="hinged")
-
-
-def test_fem_pin_supports_are_the_same_lines():
-    """FEM holds exactly the nodes on the particle rows' centre lines (a line hinge)."""
-    scene = midspan_beam(l0=4e-3, span=0.04, supports="pin-pin")
-    fem = run_fem.build_model(scene, h=scene.l0, element="hexs2")
-    nodes = np.unique(fem.fixed // 3)
-    xyz = fem.basis.doflocs[:, nodes]
-    lines = [(s.region.lo[0], s.region.lo[2]) for s in scene.supports]
-    on_line = [np.isclose(xyz[0], x) & np.isclose(xyz[2], z) for x, z in lines]
-    assert np.logical_or(*on_line).all() and all(m.sum() >= 3 for m in on_line)

@@ -3,7 +3,9 @@
 Scenes are named by their factory in :data:`studies.scenes.SCENES` so a case's
 parameters stay plain data (and its result file name can be derived from them); output
 files are named relative to the reports folder (:func:`studies.harness.paths.output_path`).
-:func:`fem_case` builds the one kind of FEM reference case every study uses.
+:func:`fem_case` builds the one kind of FEM reference case every study uses.  The solvers
+report their progress to the harness (:func:`studies.harness.progress.current`: a throttled
+line while a long case runs); it does not change any result.
 """
 import time
 
@@ -11,6 +13,7 @@ import numpy as np
 
 from ..harness.cases import Case
 from ..harness.paths import output_path
+from ..harness.progress import current as current_progress
 from ..scenes import SCENES
 from . import run_fem, run_hmps
 
@@ -28,7 +31,8 @@ def hmps_static(scene: str, scene_args: dict, method: str = "dr", re_factor: flo
     (as :func:`hmps_fields`).
     """
     sc = SCENES[scene](**scene_args)
-    values, result, model = run_hmps.solve(sc, method, re_factor, weight, ea, **solver_options)
+    values, result, model = run_hmps.solve(sc, method, re_factor, weight, ea, progress=current_progress(),
+                                           **solver_options)
     out = {"readouts": values, "theory": sc.theory, "stats": result.stats,
            "particles": model.n, "pairs_per_particle": model.pairs / model.n}
     if method == "nk":
@@ -47,6 +51,7 @@ def fem_reference(scene: str, scene_args: dict, h: float, refinements=(1, 2, 3),
                   element: str = run_fem.REFERENCE_ELEMENT) -> dict:
     """Mesh-converged FEM read-outs of a scene (Richardson over three meshes) and their cost."""
     sc = SCENES[scene](**scene_args)
+    _note(current_progress(), method=f"FEM {element}", stage=f"reference on meshes h/{list(refinements)}")
     ref = run_fem.reference(sc, h, tuple(refinements), element)
     stats = ref.pop("_stats")
     stats["n_dof"] = [int(n) for n in stats["n_dof"]]
@@ -72,10 +77,20 @@ def fem_load_path(scene: str, scene_args: dict, h: float, refinements=(1, 2, 3),
     """
     sc = SCENES[scene](**scene_args)
     runs, curves, stats = [], [], {"n_dof": [], "wall_time": [], "newton_iterations": [], "element": element}
-    for r in refinements:
+    report = current_progress()
+    for k, r in enumerate(refinements):
         t0 = time.perf_counter()
         model = run_fem.build_model(sc, h, element, r)
-        res = run_fem.fem.solve_svk(model, n_steps=n_steps, record=lambda u, m=model: run_fem.read(m, sc, u))
+        _note(report, method=f"FEM SVK {element}", stage=f"mesh h/{r} ({k + 1} of {len(refinements)})",
+              dofs=int(model.n_dof))
+
+        def record(u, m=model, k=k, r=r, count=[0]):
+            count[0] += 1
+            _note(report, method=f"FEM SVK {element}", stage=f"mesh h/{r} ({k + 1} of {len(refinements)})",
+                  load_step=f"{count[0]}/{n_steps}")
+            return run_fem.read(m, sc, u)
+
+        res = run_fem.fem.solve_svk(model, n_steps=n_steps, record=record)
         runs.append(res.records[-1][1])
         curves.append({"load_factor": [lam for lam, _ in res.records],
                        "value": [v[sc.monitor] for _, v in res.records]})
@@ -93,8 +108,14 @@ def hmps_fields(scene: str, scene_args: dict, vtu: str, method: str = "adr", re_
     """Solve a scene, write its particle fields to ``vtu`` and return the mid-plane y = Ly/2
     slice (x, z, displacement, von Mises) for plotting."""
     sc = SCENES[scene](**scene_args)
-    values, result, model = run_hmps.solve(sc, method, re_factor, **solver_options)
+    values, result, model = run_hmps.solve(sc, method, re_factor, progress=current_progress(), **solver_options)
     return {"readouts": values, "stats": result.stats, "vtu": vtu, "slice": mid_slice(model, sc, result.u, vtu)}
+
+
+def _note(report, **info):
+    """Tell the harness's progress report (if any) what a task without a solver callback is doing."""
+    if report is not None:
+        report(info)
 
 
 def in_mid_plane(X, sc) -> np.ndarray:
@@ -118,15 +139,17 @@ def mid_slice(model, sc, u, vtu: str) -> dict:
 
 def fem_fields(scene: str, scene_args: dict, h: float, points: list, refine: int = 1,
                element: str = run_fem.REFERENCE_ELEMENT, n_steps: int = 5) -> dict:
-    """FEM displacement and (cell-averaged) von Mises stress at ``points`` of a scene."""
-    from fem_reference.stress import cell_average, quadrature_stresses
+    """FEM displacement and von Mises stress at ``points`` of a scene, both evaluated at the
+    points (the stress from the gradient of the element holding each point, not an element
+    average, which smears the bending stress of a coarse element over its depth)."""
+    from fem_reference.stress import point_stresses
 
     sc = SCENES[scene](**scene_args)
     model = run_fem.build_model(sc, h, element, refine)
+    _note(current_progress(), method=f"FEM {element}", stage="SVK solve" if sc.nonlinear else "linear solve",
+          dofs=int(model.n_dof))
     u = (run_fem.fem.solve_svk(model, n_steps=n_steps) if sc.nonlinear else run_fem.fem.solve_linear(model)).u
     pts = np.asarray(points, dtype=float)
     kin = "green" if sc.nonlinear else "linear"
-    vm = cell_average(model, quadrature_stresses(model, u, kin)["von_mises"])
-    cells = model.mesh.element_finder()(*pts.T)
-    return {"u": run_fem.fem.probe(model, u, pts).tolist(), "von_mises": vm[cells].tolist(),
-            "n_dof": int(model.n_dof)}
+    vm = point_stresses(model, u, pts, kin)["von_mises"]
+    return {"u": run_fem.fem.probe(model, u, pts).tolist(), "von_mises": vm.tolist(), "n_dof": int(model.n_dof)}

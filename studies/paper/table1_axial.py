@@ -2,8 +2,9 @@
 
 Claim checked: HMPS reproduces the elongation and stress of a bar in tension; the
 ratios to the closed form are set beside the paper's and beside the FEM solution of
-the same boundary-value problem (same held and loaded slabs), which separates the
-method's error from the definition of the closed form.
+the same boundary-value problem, with the particle layers read as slabs and as centre
+planes, which separates the method's error from the definition of the closed form and
+from the mapping convention.
 
     python -m studies run table1_axial [--quick]
 """
@@ -11,8 +12,10 @@ import pandas as pd
 
 from ..adapters.tasks import fem_case, hmps_static
 from ..harness.cases import Case
+from ..harness.records import select
 from ..harness.regression import FEM_RTOL, HMPS_RTOL, rel
 from ..harness.report import write_table
+from .common import MAPPINGS, fem_record, mapping_args
 from ..settings import NU_PER_L0, RE_FACTOR, paper_spacing
 
 STUDY = "table1_axial"
@@ -24,42 +27,50 @@ def cases(quick: bool):
     hmps = [Case(STUDY, hmps_static, dict(scene="axial_bar", scene_args=args, method=m, re_factor=RE_FACTOR,
                                           nu_mps=NU_PER_L0 * args["l0"]))
             for m in ("dr", "dli")]
-    return hmps + [fem_case(STUDY, "axial_bar", args, h=5e-3)]
+    return hmps + [fem_case(STUDY, "axial_bar", mapping_args(args, m), h=5e-3) for m in MAPPINGS]
 
 
 def summarize(records) -> pd.DataFrame:
-    """One row per method: read-outs, ratios to theory, to FEM and to the paper's."""
-    fem = records[-1]["result"]["readouts"]
+    """One row per method: read-outs, ratios to theory, to FEM of both mappings and to the paper's."""
+    fem = {m: fem_record(records, m)["result"]["readouts"] for m in MAPPINGS}
     rows = []
-    for rec in records[:-1]:
+    for rec in select(records, "hmps_static"):
         r = rec["result"]
         m = rec["params"]["method"]
-        row = {"method": m, "l0_mm": rec["params"]["scene_args"]["l0"] * 1e3, "re/l0": rec["params"]["re_factor"]}
-        for q in ("delta", "sigma"):
-            row[f"{q}"] = r["readouts"][q]
+        row = {"method": m, "l0 [mm]": rec["params"]["scene_args"]["l0"] * 1e3, "re/l0": rec["params"]["re_factor"]}
+        for q, unit in (("delta", "m"), ("sigma", "Pa")):
+            row[f"{q} [{unit}]"] = r["readouts"][q]
             row[f"{q}/theory"] = r["readouts"][q] / r["theory"][q]
-            row[f"{q}/FEM"] = r["readouts"][q] / fem[q]["value"]
             row[f"paper {q}/theory"] = PAPER[m][q]
-        row.update(steps=r["stats"]["steps"], wall_s=rec["wall_time"])
+            for mp in MAPPINGS:
+                row[f"{q}/FEM {mp}"] = r["readouts"][q] / fem[mp][q]["value"]
+        row.update({"steps": r["stats"]["steps"], "wall [s]": rec["wall_time"]})
         rows.append(row)
-    t = records[-1]["result"]
-    rows.append({"method": "fem (hex2, extrapolated)", "l0_mm": records[-1]["params"]["scene_args"]["l0"] * 1e3,
-                 "delta": fem["delta"]["value"], "delta/theory": fem["delta"]["value"] / t["theory"]["delta"],
-                 "sigma": fem["sigma"]["value"], "sigma/theory": fem["sigma"]["value"] / t["theory"]["sigma"],
-                 "wall_s": records[-1]["wall_time"]})
+    for mp in MAPPINGS:
+        rec = fem_record(records, mp)
+        t, f = rec["result"]["theory"], fem[mp]
+        rows.append({"method": f"FEM {mp} (hex2, Richardson)", "l0 [mm]": rec["params"]["scene_args"]["l0"] * 1e3,
+                     "delta [m]": f["delta"]["value"], "delta/theory": f["delta"]["value"] / t["delta"],
+                     "FEM GCI delta": f["delta"]["gci"],
+                     "sigma [Pa]": f["sigma"]["value"], "sigma/theory": f["sigma"]["value"] / t["sigma"],
+                     "wall [s]": rec["wall_time"]})
     return pd.DataFrame(rows)
 
 
 def report(records, quick: bool):
     df = summarize(records)
     hm = df[df.method == "dr"].iloc[0]
-    reading = (f"Axial bar, l0 = {hm['l0_mm']:g} mm, re = {RE_FACTOR} l0: HMPS dynamic relaxation gives "
-               f"delta/delta_e = {hm['delta/theory']:.4f} (paper 0.9838) and {hm['delta/FEM']:.4f} of the FEM "
-               f"solution of the same problem; DR and DLI agree.")
+    reading = (f"Axial bar, l0 = {hm['l0 [mm]']:g} mm, re = {RE_FACTOR} l0: HMPS dynamic relaxation gives "
+               f"delta/delta_e = {hm['delta/theory']:.4f} (paper 0.9838), {hm['delta/FEM slabs']:.4f} of the FEM "
+               f"with the layers read as slabs and {hm['delta/FEM centres']:.4f} of the FEM with the layers read as "
+               f"centre planes: {abs(hm['delta/FEM slabs'] - hm['delta/FEM centres']) * 100:.1f} % of the ratio is "
+               "the mapping convention; DR and DLI agree.")
     note = ("delta_e = P (L - l0) / (E A) and sigma_e = P/A as the paper defines them. delta: mean u_x of the "
             "loaded layer minus the held layer; sigma: mean Cauchy sigma_xx over the mid-length layer. "
-            "FEM: Hex2, Richardson-extrapolated over three meshes, same held and loaded slabs, lateral "
-            "rigid modes removed by symmetry planes.")
+            "FEM: Hex2, Richardson-extrapolated over three meshes (GCI: its estimated relative error), lateral "
+            "rigid modes removed by symmetry planes; 'slabs' holds the slab [0, l0] and loads / reads the slab "
+            "[L - l0, L]; 'centres' holds up to the first layer's centre plane and loads / reads the last "
+            "layer's centre plane (studies.scenes.paper).")
     return [write_table(df, STUDY, reading, quick, note)]
 
 
@@ -69,6 +80,7 @@ def regression(records) -> dict:
     for _, r in df[df.method.isin(["dr", "dli"])].iterrows():
         out[f"{r.method} delta/theory"] = rel(r["delta/theory"], HMPS_RTOL)
         out[f"{r.method} sigma/theory"] = rel(r["sigma/theory"], HMPS_RTOL)
-    fem = df[df.method.str.startswith("fem")].iloc[0]
-    out["fem delta/theory"] = rel(fem["delta/theory"], FEM_RTOL)
+    for mp in MAPPINGS:
+        fem = df[df.method.str.startswith(f"FEM {mp}")].iloc[0]
+        out["fem delta/theory" if mp == "slabs" else f"fem {mp} delta/theory"] = rel(fem["delta/theory"], FEM_RTOL)
     return out

@@ -11,10 +11,11 @@ import pandas as pd
 
 from ..adapters.tasks import fem_case, hmps_static
 from ..harness.cases import Case
-from ..harness.records import find, select
+from ..harness.records import select
 from ..harness.regression import FEM_RTOL, HMPS_RTOL, rel
 from ..harness.report import write_table
 from ..settings import NU_PER_L0, RE_FACTOR, paper_spacing
+from .common import MAPPINGS, fem_record, mapping_args
 
 STUDY = "table2_shear"
 PAPER = {"dr": {"delta": 1.0092, "tau": 0.9993}, "dli": {"delta": 1.0088, "tau": 0.9990}}
@@ -35,54 +36,62 @@ def cases(quick: bool):
                 if m in ("dr", "dli") else
                 Case(STUDY, hmps_static, dict(scene="shear_block", scene_args=args, method=m, re_factor=RE_FACTOR))
                 for m in methods(guided, quick)]
-        out.append(fem_case(STUDY, "shear_block", args, h=5e-3))
+        out += [fem_case(STUDY, "shear_block", mapping_args(args, mp), h=5e-3) for mp in MAPPINGS]
     return out
 
 
 def summarize(records) -> pd.DataFrame:
     rows = []
     for guided in (True, False):
-        fem_rec = find(records, "fem_reference", guided=guided)
-        fem = fem_rec["result"]["readouts"]
+        fem = {mp: fem_record(records, mp, guided=guided) for mp in MAPPINGS}
         end = "guided" if guided else "free"
         for rec in select(records, "hmps_static", guided=guided):
             r, m = rec["result"], rec["params"]["method"]
-            row = {"loaded end": end, "method": m, "l0_mm": rec["params"]["scene_args"]["l0"] * 1e3}
-            for q in ("delta", "tau"):
-                row[q] = r["readouts"][q]
+            row = {"loaded end": end, "method": m, "l0 [mm]": rec["params"]["scene_args"]["l0"] * 1e3}
+            for q, unit in (("delta", "m"), ("tau", "Pa")):
+                row[f"{q} [{unit}]"] = r["readouts"][q]
                 row[f"{q}/theory"] = r["readouts"][q] / r["theory"][q]
-                row[f"{q}/FEM"] = r["readouts"][q] / fem[q]["value"]
-                row[f"paper {q}/theory"] = PAPER.get(m, {}).get(q, float("nan"))
-            row.update(steps=r["stats"]["steps"], wall_s=rec["wall_time"])
+                row[f"paper {q}/theory"] = PAPER.get(m, {}).get(q)
+                for mp in MAPPINGS:
+                    row[f"{q}/FEM {mp}"] = r["readouts"][q] / fem[mp]["result"]["readouts"][q]["value"]
+            row.update({"steps": r["stats"]["steps"], "wall [s]": rec["wall_time"]})
             rows.append(row)
-        th = fem_rec["result"]["theory"]
-        rows.append({"loaded end": end, "method": "fem (hex2, extrapolated)",
-                     "l0_mm": fem_rec["params"]["scene_args"]["l0"] * 1e3,
-                     "delta": fem["delta"]["value"], "delta/theory": fem["delta"]["value"] / th["delta"],
-                     "tau": fem["tau"]["value"], "tau/theory": fem["tau"]["value"] / th["tau"],
-                     "wall_s": fem_rec["wall_time"]})
+        for mp in MAPPINGS:
+            rec = fem[mp]
+            th, f = rec["result"]["theory"], rec["result"]["readouts"]
+            rows.append({"loaded end": end, "method": f"FEM {mp} (hex2, Richardson)",
+                         "l0 [mm]": rec["params"]["scene_args"]["l0"] * 1e3,
+                         "delta [m]": f["delta"]["value"], "delta/theory": f["delta"]["value"] / th["delta"],
+                         "FEM GCI delta": f["delta"]["gci"],
+                         "tau [Pa]": f["tau"]["value"], "tau/theory": f["tau"]["value"] / th["tau"],
+                         "wall [s]": rec["wall_time"]})
     return pd.DataFrame(rows)
 
 
 def report(records, quick: bool):
     df = summarize(records)
-    g = df[(df["loaded end"] == "guided") & (df.method == "dr")].iloc[0]
-    f = df[(df["loaded end"] == "free") & (df.method == "fem (hex2, extrapolated)")].iloc[0]
-    gf = df[(df["loaded end"] == "guided") & (df.method == "fem (hex2, extrapolated)")].iloc[0]
-    closer = "guided" if abs(gf["delta/theory"] - PAPER["dr"]["delta"]) < abs(f["delta/theory"] - PAPER["dr"]["delta"]) else "free"
-    reading = (f"Shear block, l0 = {g['l0_mm']:g} mm: FEM of the same problem gives delta/delta_e = "
-               f"{gf['delta/theory']:.4f} with the loaded end guided and {f['delta/theory']:.3f} with it free; the "
-               f"paper's 1.0092 is closer to the {closer} end. HMPS DR, guided: {g['delta/theory']:.4f} of delta_e, "
-               f"{g['delta/FEM']:.4f} of FEM.")
+    pick = lambda end, method: df[(df["loaded end"] == end) & (df.method == method)].iloc[0]  # noqa: E731
+    g = pick("guided", "dr")
+    gf, gc = pick("guided", "FEM slabs (hex2, Richardson)"), pick("guided", "FEM centres (hex2, Richardson)")
+    ff = pick("free", "FEM slabs (hex2, Richardson)")
+    reading = (f"Shear block, l0 = {g['l0 [mm]']:g} mm: FEM of the same problem gives delta/delta_e = "
+               f"{gf['delta/theory']:.4f} (layers as slabs) and {gc['delta/theory']:.4f} (as centre planes) with the "
+               f"loaded end guided, {ff['delta/theory']:.3f} with it free; HMPS DR, guided: {g['delta/theory']:.4f} of "
+               f"delta_e (paper 1.0092), {g['delta/FEM slabs']:.4f} and {g['delta/FEM centres']:.4f} of the two FEM "
+               "readings (which reading reproduces the paper: table2_readings).")
     note = ("delta_e = P L/(G A) with L = 0.02 m, A = 4e-4 m^2 (the paper's definition); four clamped layers; "
             "guided = last layer held in x and z. delta: mean u_y of the loaded layer; tau: mean Cauchy sigma_xy "
-            "over the mid-span layer. FEM: Hex2, Richardson-extrapolated over three meshes, same slabs.")
+            "over the mid-span layer. FEM: Hex2, Richardson-extrapolated over three meshes (GCI: its estimated "
+            "relative error), the layers read as slabs or as centre planes (studies.scenes.paper).")
     return [write_table(df, STUDY, reading, quick, note)]
 
 
 def regression(records) -> dict:
     out = {}
     for _, r in summarize(records).iterrows():
-        key = f"{r['loaded end']} {r.method.split()[0]}"
-        out[f"{key} delta/theory"] = rel(r["delta/theory"], FEM_RTOL if key.endswith("fem") else HMPS_RTOL)
+        method = r.method.split()[0].lower()
+        if method == "fem" and "centres" in r.method:
+            method = "fem centres"
+        key = f"{r['loaded end']} {method}"
+        out[f"{key} delta/theory"] = rel(r["delta/theory"], FEM_RTOL if "fem" in key else HMPS_RTOL)
     return out

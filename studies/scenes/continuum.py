@@ -9,52 +9,73 @@ a region when its centre lies in it; the FEM reads the same region as the nodes,
 or facets in it.  Every region bound is a whole number of cells at every spacing of the
 scene, so the particles of a slab of material ``t`` thick are the ``t / l0`` layers that
 fill it, and a uniform load or a mean over the slab is its midpoint rule (exact resultant
-and first moment, second-order mean).  Rigid clamps are held blocks: the material in them
-does not move, whatever its thickness, so they only need to be thicker than the influence
-radius (every free particle then has a complete neighbourhood of held or free particles).
+and first moment, second-order mean).  Clamps are held blocks *behind* the member: the
+material in them does not move, whatever its thickness, so the continuum problem is the
+member clamped on the block's face.  For the particles the block must be at least 2 re
+thick at the coarsest spacing: the force on a free particle involves the shape matrices
+of its held neighbours, which must have complete neighbourhoods themselves (a thinner
+block, or a held slab at the body's end, adds a consistency error near the clamp that
+spoils the convergence at coarse spacings; tests/test_patch_prescribed.py shows the same
+for prescribed boundaries).
 
 ``l0`` is only the spacing of the particle model; ``supports``, ``loads`` and ``readouts``
 do not depend on it (the tests check that), and the FEM reference of every spacing is the
 same problem.
 """
+from dataclasses import replace
+
+from continuum.errors import InputError
 from continuum.material import STEEL, Material
 from continuum.regions import slab
 from continuum.scene import Load, Readout, Scene, Support
 
-CLAMP = 8e-3
-"""Thickness [m] of a held clamp block: >= re at the coarsest spacing (re = 2.1 l0 at 4 mm
-reaches 8.4 mm from a free particle's centre at 2 mm beyond the block face, i.e. 6.4 mm into
-the block)."""
+CLAMP = 20e-3
+"""Thickness [m] of a held clamp block: >= 2 re at the coarsest spacing (2 x 2.1 x 4 mm =
+16.8 mm, rounded up to whole 4 mm cells)."""
+
+BAR_BLOCK = 12.5e-3
+"""Thickness [m] of the bar's block held in x: >= 2 re at its coarsest spacing (2 x 2.1 x
+2.5 mm = 10.5 mm, rounded up to whole 2.5 mm cells)."""
 
 END_SLAB = 4e-3
 """Thickness [m] of a loaded / read end slab of the beams and the shear block (one layer at 4 mm)."""
 
 BAR_SLAB = 2.5e-3
-"""Thickness [m] of the held and loaded end slabs of the bar (one layer at 2.5 mm)."""
+"""Thickness [m] of the loaded end slab of the bar (one layer at 2.5 mm)."""
+
+PIN_SLAB = 8e-3
+"""Thickness [m] of the end slab whose mean displacement a pin holds (two layers at 4 mm, so the
+span between the slab centres and the mid-span load slab stay whole cells)."""
+
+LOAD_SLAB = 8e-3
+"""Width [m] of the mid-span load slab of the Fig. 5 beams (two layers at 4 mm)."""
+
+BEAM_SUPPORTS = ("fixed-fixed", "pin-pin", "pin-roller")
 
 
 def bar(l0: float = 1.25e-3, length: float = 0.04, width: float = 0.01, force: float = 5000.0,
         material: Material = STEEL) -> Scene:
-    """Axial bar: the slab ``[0, t]`` held in x (lateral contraction free), the force P in +x
-    spread over the slab ``[L - t, L]``, t = 2.5 mm.
+    """Axial bar of length L behind a block held in x (12.5 mm; lateral contraction free), the
+    force P in +x spread over the bar's end slab, t = 2.5 mm thick.
 
-    Read-outs: ``delta`` = mean u_x over the loaded slab (the held slab does not move);
-    ``sigma`` = mean Cauchy sigma_xx over the middle slab ``[L/2 - 2.5 mm, L/2 + 2.5 mm]``.
-    Theory (1-D): ``delta = P (L - 5t/3) / (E A)`` (the axial force falls linearly across the
+    Read-outs: ``delta`` = mean u_x over the loaded slab (the block does not move in x);
+    ``sigma`` = mean Cauchy sigma_xx over the slab 5 mm thick in the middle of the bar.
+    Theory (1-D): ``delta = P (L - t/3) / (E A)`` (the axial force falls linearly across the
     loaded slab, whose mean displacement is t/3 short of its far face), ``sigma = P / A``.
     FEM: the lateral rigid-body modes the x-only support leaves free are removed by the
     symmetry planes y = W/2 and z = W/2 (exact for this load).  Spacings: 2.5 mm / 2^k
     (the width 0.01 m holds 4, 8, 16, 32 particles).
     """
-    t = BAR_SLAB
-    held, loaded = slab(0, 0.0, t), slab(0, length - t, length)
-    mid = slab(0, length / 2 - t, length / 2 + t)
+    t, c = BAR_SLAB, BAR_BLOCK
+    total = c + length
+    held, loaded = slab(0, 0.0, c), slab(0, total - t, total)
+    mid = slab(0, c + length / 2 - t, c + length / 2 + t)
     A = width * width
     return Scene(
-        name="bar", size=(length, width, width), l0=l0, material=material,
+        name="bar", size=(total, width, width), l0=l0, material=material,
         supports=(Support(held, "x"),), loads=(Load(loaded, (force, 0.0, 0.0)),),
         readouts={"delta": Readout(loaded, "x"), "sigma": Readout(mid, (0, 0), "stress")},
-        theory={"delta": force * (length - 5 * t / 3) / (material.E * A), "sigma": force / A},
+        theory={"delta": force * (length - t / 3) / (material.E * A), "sigma": force / A},
         claim="elongation and axial stress of a bar in tension (one continuum problem at every spacing)",
         monitor="delta",
         fem_supports=(Support(slab(1, width / 2, width / 2), "y"), Support(slab(2, width / 2, width / 2), "z")))
@@ -62,32 +83,33 @@ def bar(l0: float = 1.25e-3, length: float = 0.04, width: float = 0.01, force: f
 
 def shear(l0: float = 1e-3, size: float = 0.02, force: float = 2000.0, guided: bool = True,
           material: Material = STEEL) -> Scene:
-    """Shear block 0.02 m cube: the slab ``[0, 4 mm]`` clamped (x, y, z), the force P in +y
-    spread over the end slab ``[L - 4 mm, L]``, which is held in x and z when ``guided``
-    (slides without rotating) and free otherwise (adds bending).
+    """Shear block, a 0.02 m cube clamped on its face x = 0 (a held block 20 mm thick behind it),
+    the force P in +y spread over its end slab 4 mm thick, which is held in x and z when
+    ``guided`` (slides without rotating) and free otherwise (adds bending).
 
     Read-outs: ``delta`` = mean u_y over the loaded slab; ``tau`` = mean Cauchy sigma_xy over
-    the slab ``[8, 12] mm`` in the middle of the free span.  Theory: ``delta = P L_s / (G A)``
-    with the free span ``L_s = L - 4 mm - 2 mm`` (clamp face to the loaded slab's centre)
-    and ``tau = P / A`` (guided end; the free end adds bending).  Spacings 4 mm / 2^k.
+    the slab 4 mm thick in the middle of the cube.  Theory: ``delta = P L_s / (G A)`` with
+    ``L_s = L - 2 mm`` (clamp face to the loaded slab's centre) and ``tau = P / A`` (guided end;
+    the free end adds bending).  Spacings 4 mm / 2^k.
     """
-    c = t = END_SLAB
-    clamp, loaded = slab(0, 0.0, c), slab(0, size - t, size)
-    mid = slab(0, size / 2 - t / 2, size / 2 + t / 2)
+    c, t = CLAMP, END_SLAB
+    total = c + size
+    clamp, loaded = slab(0, 0.0, c), slab(0, total - t, total)
+    mid = slab(0, c + size / 2 - t / 2, c + size / 2 + t / 2)
     supports = [Support(clamp, "xyz")] + ([Support(loaded, "xz")] if guided else [])
     A = size * size
     return Scene(
-        name="shear_guided" if guided else "shear_free", size=(size, size, size), l0=l0, material=material,
+        name="shear_guided" if guided else "shear_free", size=(total, size, size), l0=l0, material=material,
         supports=tuple(supports), loads=(Load(loaded, (0.0, force, 0.0)),),
         readouts={"delta": Readout(loaded, "y"), "tau": Readout(mid, (0, 1), "stress")},
-        theory={"delta": force * (size - c - t / 2) / (material.mu * A), "tau": force / A},
+        theory={"delta": force * (size - t / 2) / (material.mu * A), "tau": force / A},
         claim="slip and shear stress of a block loaded in shear on its end (one continuum problem)",
         monitor="delta")
 
 
 def beam(l0: float = 1e-3, length: float = 0.16, depth: float = 0.02, force: float = 5e-3,
          material: Material = STEEL, nonlinear: bool = False) -> Scene:
-    """Cantilever of span ``length`` clamped on the face x = 8 mm of a held block ``[0, 8 mm]``,
+    """Cantilever of span ``length`` clamped on the face of a held block 20 mm thick behind it,
     the force P in -z spread over the end slab (the last 4 mm of the span).
 
     Read-out: ``tip`` = -mean u_z over the end slab.  Theory (orientation only; the beam is
@@ -109,3 +131,83 @@ def beam(l0: float = 1e-3, length: float = 0.16, depth: float = 0.02, force: flo
         theory={"tip": eb, "tip_timoshenko": eb + force * arm / (5 / 6 * material.mu * A)},
         claim="tip deflection of a clamped beam under an end load (one continuum problem)",
         monitor="tip", nonlinear=nonlinear)
+
+
+def elastica_cantilever(l0: float = 4e-3, length: float = 0.16, depth: float = 0.02, alpha: float = 2.0,
+                        material: Material = STEEL) -> Scene:
+    """The cantilever of :func:`beam` under a tip load of large rotation, against the elastica.
+
+    Claim: the deflection ``v`` of the end slab along the load and its axial shortening ``u``
+    under the dead load ``P = alpha E I / L_a^2`` follow the inextensible elastica, ``v/L_a``
+    and ``u/L_a`` functions of ``alpha`` alone (0.4935 and 0.1606 at alpha = 2: 45 deg at the
+    load), with ``L_a = L - t/2`` the arm from the clamp face to the end slab's centre.  The 3-D
+    beam adds shear, Poisson and finite-strain effects the elastica ignores (peak bending
+    strain ~10 % at alpha = 2, where SVK is a few per cent softer in compression), so the tight
+    reference is the SVK FEM of the same scene and the elastica a check that needs no FEM.
+    Read-outs: ``tip`` = -mean u_z and ``shortening`` = -mean u_x of the end slab.
+    Reference: Bisshopp & Drucker (1945), Mattiasson (1981);
+    :func:`continuum.closed_form.elastica_cantilever`.
+    """
+    from continuum.closed_form import elastica_cantilever as elastica
+
+    arm = length - END_SLAB / 2
+    I = depth ** 4 / 12
+    force = alpha * material.E * I / arm ** 2
+    base = beam(l0, length, depth, force, material, nonlinear=True)
+    v, u, _ = elastica(alpha)
+    end = base.readouts["tip"].region
+    return replace(
+        base, name="elastica", readouts={"tip": base.readouts["tip"], "shortening": Readout(end, "x", scale=-1.0)},
+        theory={"tip": v * arm, "shortening": u * arm, "tip_linear": base.theory["tip"]},
+        claim="deflection and shortening of a cantilever at large rotation (elastica)")
+
+
+def midspan_beam(l0: float = 1e-3, span: float = 0.16, depth: float = 0.02, force: float = 210e3,
+                 supports: str = "fixed-fixed", material: Material = STEEL) -> Scene:
+    """The beams of the paper's Fig. 5: a mid-span load P on a span of 0.16 m, clamped at both
+    ends or pinned (axially held or free).
+
+    Claim: the mid-span deflection under a large load, where the membrane action of axially
+    held supports stiffens the response (geometric nonlinearity).  The paper gives neither
+    dimensions nor supports; here the cantilever's section, ``span`` between the supports and
+    the load P in -z spread over the mid-span slab 8 mm wide.  ``supports``:
+
+    * ``"fixed-fixed"`` (paper: P = 210 kN): held blocks 20 mm thick behind both ends of the span;
+    * ``"pin-pin"`` (paper's simply supported beam, P = 420 kN, axially held): at each end the
+      *mean* displacement of an 8 mm end slab held in x and z (:class:`continuum.scene.Support`
+      with ``kind="mean"``): a pin through the slab's centroid, free to rotate, its reaction
+      spread over the slab; the span runs between the slab centres;
+    * ``"pin-roller"``: the same with the second end's mean held in z only (axially free).
+
+    Unlike a held line (singular in 3-D: the indentation grows like log(1/h), so no FEM ever
+    converges) or a held block of finite size (a near-clamp at these ~14 deg rotations), the
+    mean support is well posed and both solvers read it the same way.  The FEM removes the
+    rigid-body motions the pins leave free (translation y, rotations about x and z; not
+    driven by the load) by the symmetry plane y = b/2 (exact by symmetry).
+    Read-out: ``mid`` = -mean u_z over the load slab.  Theory (linear, orientation only):
+    ``P L^3 / (192 E I)`` (fixed-fixed), ``P L^3 / (48 E I)`` (pinned).
+    Reference: Fig. 5 of the seed paper (no numbers given); SVK FEM of the same problem.
+    """
+    if supports not in BEAM_SUPPORTS:
+        raise InputError("supports", f"choose one of {BEAM_SUPPORTS}, got {supports!r}")
+    b = depth
+    I = b * depth ** 3 / 12
+    if supports == "fixed-fixed":
+        total = span + 2 * CLAMP
+        held = (Support(slab(0, 0.0, CLAMP), "xyz"), Support(slab(0, total - CLAMP, total), "xyz"))
+        fem_extra = ()
+        linear = force * span ** 3 / (192 * material.E * I)
+    else:
+        total = span + PIN_SLAB
+        far = "z" if supports == "pin-roller" else "xz"
+        held = (Support(slab(0, 0.0, PIN_SLAB), "xz", kind="mean"),
+                Support(slab(0, total - PIN_SLAB, total), far, kind="mean"))
+        fem_extra = (Support(slab(1, b / 2, b / 2), "y"),)
+        linear = force * span ** 3 / (48 * material.E * I)
+    loaded = slab(0, total / 2 - LOAD_SLAB / 2, total / 2 + LOAD_SLAB / 2)
+    return Scene(
+        name=f"beam_{supports}", size=(total, b, depth), l0=l0, material=material,
+        supports=held, loads=(Load(loaded, (0.0, 0.0, -force)),),
+        readouts={"mid": Readout(loaded, "z", scale=-1.0)}, theory={"mid": linear},
+        claim="mid-span deflection of a beam under a large mid-span load", nonlinear=True, monitor="mid",
+        fem_supports=fem_extra)

@@ -1,15 +1,24 @@
-"""The paper's scenes as parameterised functions (seed paper, Tables 1-2).
+"""The paper's scenes as parameterised functions (seed paper, Tables 1-3, Figs. 1-5).
 
 Each docstring states the claim the case checks and its reference; the defaults are
-the paper's where it gives them and a documented choice where it does not.
-"""
-import math
-from dataclasses import replace
+the paper's where it gives them and a documented choice where it does not.  These are
+the paper's *layer* readings ("four clamped layers", "the load on the last layer"): their
+continuum problem changes with the spacing (see :mod:`.continuum` for scenes that do
+not).  ``mapping`` says how a particle layer is read as a continuum region, which only
+the FEM reference sees (the particles selected are the same either way):
 
+* ``"slabs"``: a layer is the slab of material it stands for, ``[k l0, (k+1) l0]``
+  (held slabs, loads spread over a slab's volume, slab means);
+* ``"centres"``: a layer is the plane through its particle centres, ``x = (k + 1/2) l0``
+  (held up to the last held layer's centre plane, tractions and means on centre planes).
+"""
 from continuum.errors import InputError
 from continuum.material import STEEL, Material
 from continuum.regions import Region, slab
 from continuum.scene import Load, Readout, Scene, Support
+
+
+MAPPINGS = ("slabs", "centres")
 
 
 def layer(axis: int, index: int, l0: float, count: int = 1) -> Region:
@@ -17,8 +26,36 @@ def layer(axis: int, index: int, l0: float, count: int = 1) -> Region:
     return slab(axis, index * l0, (index + count) * l0)
 
 
+def held_layers(index: int, count: int, l0: float, mapping: str) -> Region:
+    """The region of ``count`` held layers from ``index`` along x: their slab, or (``"centres"``)
+    the slab between their first and last centre planes (the first layer's lower face when
+    ``index`` is 0, so the body's end is held too)."""
+    if mapping not in MAPPINGS:
+        raise InputError("mapping", f"choose one of {MAPPINGS}, got {mapping!r}")
+    if mapping == "slabs":
+        return layer(0, index, l0, count)
+    lo = 0.0 if index == 0 else (index + 0.5) * l0
+    return slab(0, lo, (index + count - 0.5) * l0)
+
+
+def layer_region(index: int, l0: float, mapping: str, count: int = 1) -> Region:
+    """The loaded / read region of ``count`` layers from ``index`` along x: their slab, or
+    (``"centres"``, one layer) the plane through its centres."""
+    if mapping not in MAPPINGS:
+        raise InputError("mapping", f"choose one of {MAPPINGS}, got {mapping!r}")
+    if mapping == "slabs" or count > 1:
+        return layer(0, index, l0, count)
+    x = (index + 0.5) * l0
+    return slab(0, x, x)
+
+
+def load_kind(mapping: str, count: int = 1) -> str:
+    """A layer load is spread over the slab's volume, or a traction on the centre plane."""
+    return "plane" if mapping == "centres" and count == 1 else "volume"
+
+
 def axial_bar(l0: float = 1e-3, length: float = 0.04, width: float = 0.01, force: float = 5000.0,
-              material: Material = STEEL) -> Scene:
+              material: Material = STEEL, mapping: str = "slabs") -> Scene:
     """Axial bar (paper Fig. 1, Table 1).
 
     Claim: the elongation between the first and last particle layers equals
@@ -32,16 +69,18 @@ def axial_bar(l0: float = 1e-3, length: float = 0.04, width: float = 0.01, force
     symmetry planes y = width/2 (u_y = 0) and z = width/2 (u_z = 0), exact for this load.
     On the same boundary-value problem the continuum elongation is P (L - 5/3 l0)/(E A)
     (held slab [0, l0], load spread over the slab [L - l0, L] and read as its volume
-    average), 0.983 delta_e at l0 = 1 mm: the reason the paper's ratio is below 1.
+    average), 0.983 delta_e at l0 = 1 mm: the reason the paper's ratio is below 1; with
+    the centre-plane mapping it is delta_e exactly (the FEM bar then spans 39 l0).
     Reference: Table 1 of the seed paper, delta/delta_e = 0.9838 (DR), 0.9835 (DLI).
     """
     n = round(length / l0)
     A = width * width
-    end = layer(0, n - 1, l0)
-    start = layer(0, 0, l0)
+    end = layer_region(n - 1, l0, mapping)
+    start = layer_region(0, l0, mapping)
     return Scene(
         name="axial", size=(length, width, width), l0=l0, material=material,
-        supports=(Support(start, "x"),), loads=(Load(end, (force, 0.0, 0.0)),),
+        supports=(Support(held_layers(0, 1, l0, mapping), "x"),),
+        loads=(Load(end, (force, 0.0, 0.0), load_kind(mapping)),),
         readouts={"delta": Readout(end, "x", relative_to=start),
                   "sigma": Readout(layer(0, n // 2, l0), (0, 0), "stress")},
         theory={"delta": force * (length - l0) / (material.E * A), "sigma": force / A},
@@ -51,7 +90,8 @@ def axial_bar(l0: float = 1e-3, length: float = 0.04, width: float = 0.01, force
 
 
 def shear_block(l0: float = 1e-3, size: float = 0.02, force: float = 2000.0, clamp_layers: int = 4,
-                guided: bool = True, material: Material = STEEL) -> Scene:
+                guided: bool = True, material: Material = STEEL, mapping: str = "slabs",
+                guide: str | None = None, load_layers: int = 1, clamp_behind: bool = False) -> Scene:
     """Shear block (paper Fig. 2, Table 2).
 
     Claim: the loaded end slides by ``delta_e = P L / (G A)`` with ``L = size`` and
@@ -60,19 +100,25 @@ def shear_block(l0: float = 1e-3, size: float = 0.02, force: float = 2000.0, cla
     in +y spread over the last layer.  The paper does not say how the loaded end is
     held: ``guided=True`` holds the last layer in x and z (it slides in y without
     rotating), ``guided=False`` leaves it free, which adds bending (about 1.8 delta_e).
-    Read-outs: ``delta`` = mean u_y of the last layer; ``tau`` = mean Cauchy sigma_xy
-    over the layer at mid-length.
+    Readings of the paper's set-up (the Table 2 readings study): ``guide`` the components
+    the loaded layers are held in (overrides ``guided``: "xz", "x" or "" for free),
+    ``load_layers`` end layers carrying the load, ``clamp_behind`` the clamped layers added
+    behind the 0.02 m block instead of inside it.
+    Read-outs: ``delta`` = mean u_y of the loaded layer(s); ``tau`` = mean Cauchy sigma_xy
+    over the layer at mid-length of the free span.
     Reference: Table 2 of the seed paper, delta/delta_e = 1.0092 (DR), 1.0088 (DLI).
     """
-    n = round(size / l0)
-    end = layer(0, n - 1, l0)
-    supports = [Support(layer(0, 0, l0, clamp_layers), "xyz")]
-    if guided:
-        supports.append(Support(end, "xz"))
+    guide = ("xz" if guided else "") if guide is None else guide
+    behind = clamp_layers if clamp_behind else 0
+    n = round(size / l0) + behind
+    end = layer_region(n - load_layers, l0, mapping, load_layers)
+    supports = [Support(held_layers(0, clamp_layers, l0, mapping), "xyz")]
+    if guide:
+        supports.append(Support(end, guide))
     A = size * size
     return Scene(
-        name="shear_guided" if guided else "shear_free", size=(size, size, size), l0=l0,
-        material=material, supports=tuple(supports), loads=(Load(end, (0.0, force, 0.0)),),
+        name="shear_guided" if guide else "shear_free", size=(n * l0, size, size), l0=l0,
+        material=material, supports=tuple(supports), loads=(Load(end, (0.0, force, 0.0), load_kind(mapping, load_layers)),),
         readouts={"delta": Readout(end, "y"),
                   "tau": Readout(layer(0, (n + clamp_layers) // 2, l0), (0, 1), "stress")},
         theory={"delta": force * size / (material.mu * A), "tau": force / A},
@@ -81,7 +127,8 @@ def shear_block(l0: float = 1e-3, size: float = 0.02, force: float = 2000.0, cla
 
 
 def cantilever(l0: float = 1e-3, length: float = 0.16, depth: float = 0.02, force: float = 5e-3,
-               clamp_layers: int = 4, material: Material = STEEL, nonlinear: bool = False) -> Scene:
+               clamp_layers: int = 4, material: Material = STEEL, nonlinear: bool = False,
+               mapping: str = "slabs") -> Scene:
     """Cantilever under a tip load (paper Fig. 4, Table 3, Fig. 3).
 
     Claim: the tip deflection of a clamped beam of square section; the paper compares it
@@ -100,98 +147,14 @@ def cantilever(l0: float = 1e-3, length: float = 0.16, depth: float = 0.02, forc
     Reference: Table 3 of the seed paper.
     """
     n = round(length / l0) + clamp_layers
-    tip = layer(0, n - 1, l0)
+    tip = layer_region(n - 1, l0, mapping)
     I = depth ** 4 / 12
     A = depth * depth
     eb = force * length ** 3 / (3 * material.E * I)
     return Scene(
         name="cantilever", size=(n * l0, depth, depth), l0=l0, material=material,
-        supports=(Support(layer(0, 0, l0, clamp_layers), "xyz"),), loads=(Load(tip, (0.0, 0.0, -force)),),
+        supports=(Support(held_layers(0, clamp_layers, l0, mapping), "xyz"),),
+        loads=(Load(tip, (0.0, 0.0, -force), load_kind(mapping)),),
         readouts={"tip": Readout(tip, "z", scale=-1.0)},
         theory={"tip": eb, "tip_timoshenko": eb + force * length / (5 / 6 * material.mu * A)},
         claim="tip deflection of a clamped beam under a tip load", monitor="tip", nonlinear=nonlinear)
-
-
-def elastica_cantilever(l0: float = 4e-3, length: float = 0.16, depth: float = 0.02, alpha: float = 2.0,
-                        clamp_layers: int = 4, material: Material = STEEL) -> Scene:
-    """Cantilever under a tip load of large rotation, against the elastica (geometric nonlinearity).
-
-    Claim: the tip deflection ``v`` and the tip's axial shortening ``u`` of the cantilever of
-    :func:`cantilever` under the dead tip load ``P = alpha E I / L^2`` follow the inextensible
-    elastica, ``v/L`` and ``u/L`` as functions of ``alpha`` alone (0.4935 and 0.1606 at
-    alpha = 2: tip rotation 45 deg).  The 3-D beam adds shear, Poisson and finite-strain
-    effects the elastica ignores (its peak bending strain at alpha = 2 is about 10 %, where
-    SVK is a few per cent softer in compression than linear), so the tight reference is the
-    SVK FEM of the same scene and the elastica a check that needs no FEM.
-    Read-outs: ``tip`` = -u_z and ``shortening`` = -u_x of the last layer.
-    Reference: Bisshopp & Drucker (1945), Mattiasson (1981);
-    :func:`continuum.closed_form.elastica_cantilever`.
-    """
-    from continuum.closed_form import elastica_cantilever as elastica
-
-    I = depth ** 4 / 12
-    force = alpha * material.E * I / length ** 2
-    base = cantilever(l0, length, depth, force, clamp_layers, material, nonlinear=True)
-    v, u, _ = elastica(alpha)
-    tip = base.readouts["tip"].region
-    return replace(
-        base, name="elastica", readouts={"tip": base.readouts["tip"], "shortening": Readout(tip, "x", scale=-1.0)},
-        theory={"tip": v * length, "shortening": u * length, "tip_linear": base.theory["tip"]},
-        claim="tip deflection and shortening of a cantilever at large rotation (elastica)")
-
-
-def midspan_beam(l0: float = 1e-3, span: float = 0.16, depth: float = 0.02, force: float = 210e3,
-                 supports: str = "fixed-fixed", support_layers: int = 4, material: Material = STEEL) -> Scene:
-    """Large-deformation beams of the paper's Fig. 5.
-
-    Claim: the mid-span deflection of a beam under a large mid-span load, where membrane
-    action of axially held supports stiffens the response (geometric nonlinearity).
-    The paper gives neither dimensions nor supports; defaults: the cantilever's section
-    and span 0.16 m between the support slabs, which lie *outside* the span (the body is
-    ``span + 2 support_layers l0`` long), the load P in -z spread over the two particle
-    layers at mid-span.  ``supports``:
-    ``"fixed-fixed"`` (paper: P = 210 kN) holds both end slabs in x, y, z;
-    ``"pin-pin"`` (paper's simply supported beam, P = 420 kN, axially held) holds, at each
-    end, the line along y through the particle centres of the layer next to the span at
-    (or just above) mid-depth, in x, y, z: a line hinge, free to rotate; the rest of the end
-    slab is free.  FEM holds the nodes on the same line.  A line support is singular in
-    3-D (the local indentation grows like log(1/h)), but here its share of the deflection
-    is ~1e-3 per halving of h (line force 1e7 N/m over pi E); any support of finite size
-    instead acts as a near-clamp at the ~14 deg end rotations of this load.
-    ``"pin-roller"`` is the same with the second line free in x (axially free).
-    The pin lines are ``span + l0`` apart (the linear theory uses that length).  They lie
-    at mid-depth when the depth holds an odd number of particle rows (l0 = 4 mm) and l0/2
-    above it otherwise (1 mm at l0 = 2 mm, 0.5 mm at 1 mm): with the membrane force of the
-    axially held beam this eccentricity moves the pin-pin deflection by a few per cent, so
-    each spacing is compared with the FEM of its own scene, not with the other spacings.
-    Read-out: ``mid`` = mean u_z of the loaded layers, sign flipped (downward positive).
-    Reference: Fig. 5 of the seed paper (no numbers given); SVK FEM of the same problem.
-    """
-    if supports not in ("fixed-fixed", "pin-pin", "pin-roller"):
-        raise InputError("supports", f"choose 'fixed-fixed', 'pin-pin' or 'pin-roller', got {supports!r}")
-    n_span = round(span / l0)
-    n = n_span + 2 * support_layers
-    if supports == "fixed-fixed":
-        held = (Support(layer(0, 0, l0, support_layers), "xyz"),
-                Support(layer(0, n - support_layers, l0, support_layers), "xyz"))
-    else:
-        zc = (round(depth / l0) // 2 + 0.5) * l0  # the particle row at (or just above) mid-depth
-
-        def pin(index):
-            xc = (index + 0.5) * l0
-            return Region((xc, -math.inf, zc), (xc, math.inf, zc))
-
-        held = (Support(pin(support_layers - 1), "xyz"),
-                Support(pin(n - support_layers), "yz" if supports == "pin-roller" else "xyz"))
-    loaded = layer(0, n // 2 - 1, l0, 2)
-    I = depth ** 4 / 12
-    if supports == "fixed-fixed":
-        linear = force * span ** 3 / (192 * material.E * I)
-    else:
-        linear = force * (span + l0) ** 3 / (48 * material.E * I)
-    return Scene(
-        name=f"beam_{supports}", size=(n * l0, depth, depth), l0=l0, material=material,
-        supports=held, loads=(Load(loaded, (0.0, 0.0, -force)),),
-        readouts={"mid": Readout(loaded, "z", scale=-1.0)}, theory={"mid": linear},
-        claim="mid-span deflection of a beam under a large mid-span load", nonlinear=True, monitor="mid")
-
