@@ -42,7 +42,9 @@ def free_rigid_modes(points: np.ndarray, fixed: np.ndarray, constraints: np.ndar
     if held.shape[0] == 0:
         null = np.eye(6)
     else:
-        _, s, vt = np.linalg.svd(held, full_matrices=True)
+        # the (m x 6) rows' right singular vectors; the left factor is never needed, so it is
+        # not formed (full_matrices only for m < 6, where it is small and vt must be 6 x 6)
+        _, s, vt = np.linalg.svd(held, full_matrices=held.shape[0] < 6)
         s = np.concatenate([s, np.zeros(6 - s.size)])
         null = vt[s <= rtol * max(1.0, s.max())]
     if null.size == 0:

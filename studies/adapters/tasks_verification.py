@@ -25,7 +25,6 @@ from skfem import CellBasis, LinearForm
 import fem_reference as fem
 from continuum import closed_form as cf
 from continuum import manufactured as ms
-from continuum.kinematics import rigid_body_modes
 from continuum.material import Material
 from continuum.regions import Region, slab
 from continuum.scene import Support
@@ -175,26 +174,6 @@ free region at every spacing (a whole number of layers, at least 2 re deep for k
 FIXED_SHELL = 0.2
 
 
-class ShellModel(ParticleModel):
-    """A :class:`ParticleModel` whose well-posedness check is cheap for thousands of held DOFs.
-
-    ``ParticleModel.check_static_problem`` finds the rigid modes the supports leave free with
-    ``continuum.kinematics.free_rigid_modes``, whose SVD of the (held DOFs x 6) matrix asks for
-    ``full_matrices=True``: an (m x m) factor, 54 s and 2.6 GB for the 18k held DOFs of an
-    MMS shell at k = 4, out of memory at k = 6.  Here: when no mean constraint is present, the
-    supports prescribe values and the 6 x 6 Gram matrix of the held rigid-mode rows has full
-    rank (every rigid motion is held), the problem is well posed and the check ends; any other
-    case goes to the model's own check."""
-
-    def check_static_problem(self):
-        held = rigid_body_modes(self.X0)[self.mask.ravel() == 0]
-        gram = held.T @ held
-        if (not self.mean_constraints and self.prescribed and held.shape[0] >= 6
-                and np.linalg.eigvalsh(gram).min() > 1e-10 * np.trace(gram)):
-            return
-        super().check_static_problem()
-
-
 def mms_particle_model(k: int, weight: str, ea: float, shell: str, strain: float, re_factor: float = 2.1,
                        box=MMS_BOX):
     """(model, free mask, amplitude): particles at l0 = 0.2 m / k on MMS_BOX, the exact displacement
@@ -204,7 +183,7 @@ def mms_particle_model(k: int, weight: str, ea: float, shell: str, strain: float
     L = tuple(box)
     a = mms_amplitude(strain, L)
     l0 = MMS_UNIT / k
-    model = ShellModel.box(L, l0, re_factor, mat, weight)
+    model = ParticleModel.box(L, l0, re_factor, mat, weight)
     depth = FIXED_SHELL * (1 - 1e-9) if shell == "fixed" else SHELLS[shell] * re_factor * l0
     layers = lambda d: math.ceil(d / l0 - 0.5)  # noqa: E731 - particle layers with centres closer than d
     if shell == "fixed" and layers(depth) < layers(2 * re_factor * l0):
