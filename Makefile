@@ -6,7 +6,7 @@ STAMP   := $(VENV)/.installed
 TEST_WORKERS ?= auto
 PYTEST  := $(PYTHON) -m pytest -n $(TEST_WORKERS) --durations=25
 
-.PHONY: install test test-regression test-slow check-regression studies-quick studies bench clean
+.PHONY: install test test-regression test-slow check-regression studies-quick studies bench compare clean
 
 $(PYTHON):
 	python3 -m venv $(VENV)
@@ -38,6 +38,12 @@ studies-quick: install
 
 studies: install
 	$(PYTHON) -m studies run
+
+# a user's scene file by both solvers: make compare SCENE=examples/portal_frame.toml [WORKERS=N]
+# (writes reports/user/<name>/; see studies/scenes/files.py for the format)
+compare: install
+	@test -n "$(SCENE)" || { echo "usage: make compare SCENE=path/to/scene.toml [WORKERS=N]"; exit 2; }
+	$(PYTHON) -m studies compare $(SCENE) $(if $(WORKERS),--workers $(WORKERS))
 
 bench: install
 	$(PYTHON) -m benchmarks.step_throughput

@@ -3,7 +3,11 @@
 One definition drives the particle solver and the FEM reference; each maps it onto its
 own discretization by the rules below (written once, here).
 
-* **Body**: the box ``[0, Lx] x [0, Ly] x [0, Lz]`` [m] in the reference configuration.
+* **Body**: the box ``[0, Lx] x [0, Ly] x [0, Lz]`` [m] in the reference configuration, or
+  (``Scene.body``) a union of boxes minus holes, :class:`continuum.body.Body`, whose bounding
+  box is ``[0, size]``; both solvers then discretize the same union (particles: the lattice
+  cells whose centres lie in it; FEM: the elements of the bounding-box mesh whose centroids
+  lie in it).  A region selects only what lies in the body.
 * **Region** (:class:`continuum.regions.Region`): a closed axis-aligned box.
   Particles: those whose centres lie in it (particles sit at the centres of their
   ``l0`` cells, so the slab ``[0, k l0]`` holds the first ``k`` particle layers, a slab of
@@ -33,6 +37,7 @@ import math
 
 import numpy as np
 
+from .body import Body
 from .errors import InputError
 from .material import STEEL, Material
 from .regions import Region, as_region
@@ -152,7 +157,8 @@ class Readout:
 
 @dataclass(frozen=True)
 class Scene:
-    """A boundary-value problem on the box ``[0, size]``, with its claim and reference values."""
+    """A boundary-value problem on the box ``[0, size]`` (or on ``body``, a union of boxes whose
+    bounding box is ``[0, size]``), with its claim and reference values."""
 
     name: str
     size: tuple
@@ -166,3 +172,23 @@ class Scene:
     nonlinear: bool = False
     monitor: str = ""  # the read-out that decides convergence of a dynamic run
     fem_supports: tuple = ()  # FEM-only supports removing rigid-body modes (exact by symmetry)
+    body: Body | None = None  # None: the box [0, size] of `material` (the default path of both solvers)
+
+    def __post_init__(self):
+        if self.body is None:
+            return
+        if not isinstance(self.body, Body):
+            raise InputError("body", f"a scene's body is a continuum.body.Body, got {type(self.body).__name__}")
+        if np.any(self.body.lo != 0.0):
+            raise InputError("body", f"the lower corner of the body's bounding box must be the origin "
+                                     f"(regions are in the body's coordinates), got {tuple(self.body.lo)}")
+        if not np.allclose(self.body.size, np.asarray(self.size, dtype=float), rtol=1e-12, atol=0.0):
+            raise InputError("size", f"a scene with a body has the body's bounding box as its size "
+                                     f"{self.body.size}, got {tuple(self.size)}")
+        if self.body.material != self.material:
+            raise InputError("material", "a scene with a body has the body's default material as its material")
+
+    @property
+    def solid(self) -> Body:
+        """The body of the scene: ``body``, or the box ``[0, size]`` of ``material``."""
+        return self.body if self.body is not None else Body.box(self.size, self.material)

@@ -1,4 +1,5 @@
-"""Structured hexahedral meshes of box bodies, aligned with every region boundary.
+"""Structured hexahedral meshes of box bodies (and of unions of boxes), aligned with every
+region boundary.
 
 Each axis ``[0, L]`` is cut at every finite region bound strictly inside the body
 (``breakpoints``); each segment between cuts gets ``max(1, round(length * refine / h))``
@@ -11,6 +12,10 @@ equal elements (nominal element edge ``h / refine``).  Consequences:
   size (a 1 mm loaded layer on a 5 mm mesh) keeps one element until the mesh is finer
   than it, instead of being split ``refine`` times into slivers of extreme aspect ratio.
   Richardson extrapolation uses the nominal size ``h / refine``.
+
+A body that is a union of boxes minus holes (:class:`continuum.body.Body`, :func:`body_mesh`)
+is meshed as its bounding box with node planes also at every box and hole bound, keeping the
+elements whose centroid lies in the body and dropping the nodes no kept element uses.
 """
 from __future__ import annotations
 
@@ -62,6 +67,27 @@ def box_mesh(size, h: float, regions=(), refine: int = 1) -> MeshHex:
     regs = [as_region(r) for r in regions]
     axes = [axis_nodes(size[d], axis_breakpoints(size[d], regs, d), h, int(refine)) for d in range(3)]
     return MeshHex.init_tensor(*axes)
+
+
+def body_mesh(body, h: float, regions=(), refine: int = 1) -> MeshHex:
+    """MeshHex of ``body`` (a :class:`continuum.body.Body` whose bounding box is ``[0, size]``):
+    the structured mesh of the bounding box with node planes at every region bound and every
+    box and hole bound, restricted to the elements whose centroid lies in the body."""
+    if np.any(body.lo != 0.0):
+        raise InputError("body", f"the body's bounding box must start at the origin, got {tuple(body.lo)}")
+    bounds = [Region(b.lo, b.hi) for b in body.boxes + body.holes]
+    full = box_mesh(body.size, h, list(regions) + bounds, refine)
+    if body.is_box:
+        return full
+    centroids = full.p[:, full.t].mean(axis=1)
+    keep = body.contains(centroids.T)
+    if not keep.any():
+        raise InputError("body", "no element of the bounding-box mesh lies in the body")
+    t = full.t[:, keep]
+    used = np.unique(t)
+    new = np.full(full.p.shape[1], -1, dtype=np.int64)
+    new[used] = np.arange(used.size)
+    return MeshHex(np.ascontiguousarray(full.p[:, used]), np.ascontiguousarray(new[t]))
 
 
 def _tol(mesh) -> float:

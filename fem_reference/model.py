@@ -2,7 +2,9 @@
 
 :func:`build_model` is the single mapping of the scene vocabulary (see :mod:`continuum.scene`)
 onto a structured hexahedral mesh: the mesh gets node planes at every region bound,
-supports become constrained dofs, loads become a consistent external force vector.
+supports become constrained dofs, loads become a consistent external force vector.  With a
+``body`` (a union of boxes, :class:`continuum.body.Body`) the mesh is that of
+:func:`.mesh.body_mesh`; the FEM takes one material, so a body of several materials is refused.
 """
 from __future__ import annotations
 
@@ -17,7 +19,7 @@ from continuum.material import Material
 
 from .assembly import ReducedPattern, Scatter
 from .elements import element_spec, gradients, scalar_basis, vector_element_dofs
-from .mesh import REL_TOL, box_mesh, check_aligned, elements_in, facets_in, on_boundary, points_in
+from .mesh import REL_TOL, body_mesh, box_mesh, check_aligned, elements_in, facets_in, on_boundary, points_in
 from .ordering import node_order
 from continuum.regions import check_body
 from continuum.scene import Load, Support
@@ -162,10 +164,12 @@ def scene_regions(supports, loads, readouts=()) -> list:
 
 
 def build_model(size, h: float, element: str, supports, loads, material: Material = Material(),
-                readouts=(), refine: int = 1) -> FemModel:
+                readouts=(), refine: int = 1, body=None) -> FemModel:
     """Mesh the body ``size`` with target element edge ``h / refine`` and apply the scene.
 
     ``readouts`` are extra regions (read-out boxes or planes) to align node planes with.
+    ``body`` (optional, a :class:`continuum.body.Body` of bounding box ``[0, size]`` and of one
+    material, ``material``) meshes that union of boxes instead of the box ``[0, size]``.
     """
     t0 = time.perf_counter()
     element_spec(element)
@@ -173,7 +177,18 @@ def build_model(size, h: float, element: str, supports, loads, material: Materia
     supports, loads = list(supports), list(loads)
     if not supports:
         raise InputError("supports", "at least one support is needed for a static solve")
-    mesh = box_mesh(size, h, scene_regions(supports, loads, readouts), refine)
+    if body is None:
+        mesh = box_mesh(size, h, scene_regions(supports, loads, readouts), refine)
+    else:
+        if not body.homogeneous:
+            raise InputError("body", f"the FEM reference with several materials is not supported yet "
+                                     f"(the body has {len(body.materials())}: E = "
+                                     f"{', '.join(f'{m.E:g}' for m in body.materials())} Pa)")
+        if body.material != material:
+            raise InputError("material", "the FEM material must be the body's material")
+        if not np.allclose(body.size, size, rtol=1e-12, atol=0.0):
+            raise InputError("size", f"size {tuple(size)} is not the body's bounding box {body.size}")
+        mesh = body_mesh(body, h, scene_regions(supports, loads, readouts), refine)
     basis = scalar_basis(mesh, element)
     u_fixed = np.zeros(3 * basis.N)
     held = np.zeros(3 * basis.N, dtype=bool)

@@ -1,4 +1,7 @@
 """Every scene builds on both solvers: its supports, loads and read-outs select material."""
+import pathlib
+import tomllib
+
 import numpy as np
 import pytest
 
@@ -8,7 +11,9 @@ from studies.scenes import SCENES, midspan_beam
 
 COARSE = {"axial_bar": {"l0": 5e-3}, "shear_block": {"l0": 2.5e-3}, "cantilever": {"l0": 4e-3, "length": 0.04},
           "midspan_beam": {"l0": 4e-3, "span": 0.04}, "elastica_cantilever": {"l0": 4e-3, "length": 0.04},
-          "bar": {"l0": 2.5e-3}, "shear": {"l0": 4e-3}, "beam": {"l0": 4e-3, "length": 0.04}}
+          "bar": {"l0": 2.5e-3}, "shear": {"l0": 4e-3}, "beam": {"l0": 4e-3, "length": 0.04},
+          "file": {"l0": 4e-3, "content": tomllib.loads(
+              (pathlib.Path(__file__).resolve().parents[1] / "examples" / "paper_cantilever_L004.toml").read_text())}}
 
 
 @pytest.mark.parametrize("name", sorted(SCENES))

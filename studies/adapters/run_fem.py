@@ -5,7 +5,8 @@ Supports, loads and read-outs map onto nodes, elements and facets by the rules o
 over the elements of the read-out region.  A scene's ``fem_supports`` (if any) are
 added: they remove rigid-body modes that a dynamic particle run never excites, and are
 exact by symmetry (see the scene's docstring).  Linear scenes use the linear solver,
-nonlinear scenes the SVK Newton solver.  :func:`reference` is the one mesh-converged
+nonlinear scenes the SVK Newton solver.  A scene on a union of boxes (``scene.body``) is
+meshed by :func:`fem_reference.mesh.body_mesh` (one material only).  :func:`reference` is the one mesh-converged
 (Richardson) FEM answer of a scene.
 """
 import time
@@ -30,7 +31,7 @@ def build_model(scene: Scene, h: float, element: str = REFERENCE_ELEMENT, refine
     loads = list(scene.loads)
     regions = [r.region for r in scene.readouts.values()]
     regions += [r.relative_to for r in scene.readouts.values() if r.relative_to is not None]
-    return fem.build_model(scene.size, h, element, supports, loads, scene.material, regions, refine)
+    return fem.build_model(scene.size, h, element, supports, loads, scene.material, regions, refine, body=scene.body)
 
 
 def read(model, scene: Scene, u: np.ndarray) -> dict:

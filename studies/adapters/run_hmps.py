@@ -2,7 +2,8 @@
 
 Supports, loads and read-outs map onto particles by the rules of :mod:`continuum.scene`;
 the scene's ``fem_supports`` are not used (a dynamic particle run never excites the
-rigid-body modes they remove).
+rigid-body modes they remove).  A scene on a union of boxes (``scene.body``) is filled by
+:meth:`hmps.setup.model.ParticleModel.from_body`, each particle taking the material of its box.
 """
 import numpy as np
 
@@ -15,7 +16,10 @@ from hmps.static import solve_static
 
 def build_model(scene: Scene, re_factor: float = 2.1, weight: str = "eq4", ea: float = 0.0) -> ParticleModel:
     """Particles of the scene's body at its spacing, with its supports and loads."""
-    model = ParticleModel.box(scene.size, scene.l0, re_factor, scene.material, weight)
+    if scene.body is None:
+        model = ParticleModel.box(scene.size, scene.l0, re_factor, scene.material, weight)
+    else:
+        model = ParticleModel.from_body(scene.body, scene.l0, re_factor, weight)
     for k, s in enumerate(scene.supports):
         model.apply_support(s, f"supports[{k}]")
     for k, load in enumerate(scene.loads):

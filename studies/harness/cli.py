@@ -4,7 +4,8 @@
     python -m studies run [NAME ...] [--quick] [--force] [--workers N|auto] [--scheduler ADDRESS|local]
     python -m studies list                        (as --list)
     python -m studies regression --check          compare the case cache with the regression baselines
-    python -m studies compare SCENE.toml          (when studies/user/compare.py exists)
+    python -m studies compare SCENE.toml [--workers N|auto] [--force]   a scene file by both solvers
+                                                  (studies/user/compare.py; reports/user/<name>/)
 
 ``run`` without names runs every study (:data:`.registry.STUDIES`); cases of all the named
 studies run together, longest first, on every core by default (``--workers auto``: one

@@ -28,6 +28,8 @@ STUDIES = {
     "verification_dynamics": "studies.verification.dynamics",
     "verification_spectrum": "studies.verification.spectrum",
     "verification_invariance": "studies.verification.invariance",
+    # a user's own members (scene files)
+    "examples": "studies.user.examples",
     # numerical stability
     "stability_timestep": "studies.stability.timestep",
     "stability_modes": "studies.stability.modes",

@@ -89,13 +89,14 @@ def table_frame(df: pd.DataFrame, columns: dict | None = None) -> pd.DataFrame:
 
 
 def write_table(df, name: str, reading: str, quick: bool, note: str = "", columns: dict | None = None,
-                floatfmt: str = ".5g") -> Output:
-    """``tables/<name>.csv`` and ``.md`` (the markdown with ``note`` under the table).
+                floatfmt: str = ".5g", folder: pathlib.Path | None = None) -> Output:
+    """``tables/<name>.csv`` and ``.md`` (the markdown with ``note`` under the table); in
+    ``folder`` instead of ``<reports>/[quick/]tables`` if given.
 
     ``columns``: old name -> shown name (with its unit), in the order shown; columns not
     named are left out.  NaN and None are written as blank cells in both files; a ``|`` in a
     name or cell is escaped in the markdown."""
-    base = out_dir(quick) / "tables"
+    base = out_dir(quick) / "tables" if folder is None else pathlib.Path(folder)
     df = _blank(table_frame(df, columns))
     _atomic(base / f"{name}.csv", lambda p: df.to_csv(p, index=False, na_rep=""))
     md_df = pd.DataFrame({str(c).replace("|", "\\|"): pd.Series([v.replace("|", "\\|") if isinstance(v, str) else v
@@ -119,9 +120,9 @@ def span(values, fmt: str = "g") -> str:
 
 # ---------------------------------------------------------------- figures
 
-def save_figure(fig, name: str, reading: str, quick: bool) -> Output:
-    """``figures/<name>.png``."""
-    path = out_dir(quick) / "figures" / f"{name}.png"
+def save_figure(fig, name: str, reading: str, quick: bool, folder: pathlib.Path | None = None) -> Output:
+    """``figures/<name>.png`` (in ``folder`` instead of ``<reports>/[quick/]figures`` if given)."""
+    path = (out_dir(quick) / "figures" if folder is None else pathlib.Path(folder)) / f"{name}.png"
     _atomic(path, lambda p: fig.savefig(p, dpi=120, bbox_inches="tight", format="png"))
     plt.close(fig)
     return Output(name, "figure", path, reading)

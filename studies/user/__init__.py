@@ -1,0 +1,2 @@
+"""Studies a user brings: a scene file (:mod:`studies.scenes.files`) run by both solvers
+(:mod:`.compare`, ``python -m studies compare SCENE.toml``)."""

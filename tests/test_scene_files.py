@@ -1,0 +1,155 @@
+"""Scene files (studies.scenes.files) and the compare command (studies.user.compare).
+
+Every validation error names the field, the file and the line; the paper's cantilever written
+as a file is the scene of studies.scenes.continuum.beam(length=0.04) (same supports, loads and
+read-outs, the same HMPS read-out at 4 mm); parsed content rebuilds the same scene from strict
+JSON (what a worker gets); ``compare`` on a tiny file writes its table and figure into the
+(temporary) reports folder.
+"""
+import json
+import pathlib
+import re
+
+import numpy as np
+import pytest
+
+from continuum.errors import InputError
+from studies.adapters import run_hmps
+from studies.scenes import SCENES
+from studies.scenes.continuum import beam
+from studies.scenes.files import SceneFileError, json_content, load_scene, read_content, scene_from_content
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+PAPER = ROOT / "examples" / "paper_cantilever_L004.toml"
+EXAMPLES = sorted((ROOT / "examples").glob("*.toml"))
+
+
+def edited(tmp_path, old: str, new: str, name: str = "scene.toml") -> pathlib.Path:
+    text = PAPER.read_text()
+    assert old in text, old
+    path = tmp_path / name
+    path.write_text(text.replace(old, new, 1))
+    return path
+
+
+def line_of(path: pathlib.Path, fragment: str) -> int:
+    return next(i + 1 for i, line in enumerate(path.read_text().splitlines()) if fragment in line)
+
+
+@pytest.mark.parametrize("example", EXAMPLES, ids=lambda p: p.stem)
+def test_examples_load(example):
+    scene, spec = load_scene(example)
+    assert scene.readouts and spec.spacings and spec.fem_h > 0
+
+
+@pytest.mark.parametrize("old, new, field, fragment, message", [
+    ("nonlinear = false", "nonlinear = false\ncolour = 'red'", "colour", "colour", "unknown key"),
+    ("components = \"xyz\"", "components = \"xyz\"\nstiff = true", "support[0].stiff", "stiff", "unknown key"),
+    ("E = 210e9", "E = \"210 GPa\"", "materials.steel.E", "E = \"210 GPa\"", "must be a number"),
+    ("nu = 0.3\n", "", "materials.steel", "[materials.steel]", "missing required key 'nu'"),
+    ("spacings = [0.004, 0.002]       # 4 mm / 2^k: 5 and 10 particles through the depth\n", "",
+     "run", "[run]", "missing required key 'spacings'"),
+    ("spacings = [0.004, 0.002]", "spacings = [0.002, 0.004]", "run.spacings", "spacings =", "coarsest first"),
+    ("re_factor = 2.1 ", "re_factor = 0.9 ", "run.re_factor", "re_factor", "exceed"),
+    ("material = \"steel\"", "material = \"steal\"", "body.material", "material = \"steal\"", "no material 'steal'"),
+    ("kind = \"volume\"", "kind = \"face\"", "load[0].kind", "kind = \"face\"", "FEM only"),
+    ("component = \"z\"", "component = \"w\"", "readout.tip.component", "component = \"w\"", "one of x, y, z"),
+    ("component = \"z\"", "component = \"z\"\nquantity = \"von_mises\"", "readout.tip.quantity",
+     "quantity", "von Mises"),
+    ("components = \"xyz\"", "components = \"xyq\"", "support[0]", "[[support]]", "letters from 'xyz'"),
+    ("force = [0.0, 0.0, -5e-3]", "force = [0.0, -5e-3]", "load[0].force", "force = [0.0, -5e-3]",
+     "three numbers"),
+    ("h = 0.01 ", "h = -0.01 ", "run.fem.h", "h = -0.01", "positive"),
+    ("nonlinear = false", "nonlinear = 0", "nonlinear", "nonlinear = 0", "true or false"),
+])
+def test_validation_errors_name_file_field_and_line(tmp_path, old, new, field, fragment, message):
+    path = edited(tmp_path, old, new)
+    with pytest.raises(SceneFileError) as e:
+        load_scene(path)
+    err = e.value
+    assert isinstance(err, InputError)
+    assert err.field == field and err.parameter == field
+    assert err.file == str(path) and str(path) in str(err)
+    assert message in str(err)
+    assert err.line == line_of(path, fragment), str(err)
+    assert f"line {err.line}" in str(err)
+
+
+def test_syntax_error_names_the_file_and_line(tmp_path):
+    path = edited(tmp_path, "nu = 0.3", "nu = = 0.3")
+    with pytest.raises(SceneFileError, match=re.escape(str(path))) as e:
+        load_scene(path)
+    assert e.value.line == line_of(path, "nu = = 0.3")
+
+
+def test_missing_file_is_an_input_error(tmp_path):
+    with pytest.raises(SceneFileError, match="cannot read"):
+        load_scene(tmp_path / "absent.toml")
+
+
+def test_self_weight_is_rho_v_g(tmp_path):
+    path = edited(tmp_path, "[[load]]                        # P in -z over the end slab\n"
+                            "region = { axis = \"x\", lo = 0.056, hi = 0.06 }\nforce = [0.0, 0.0, -5e-3]\n"
+                            "kind = \"volume\"", "[[load]]\ngravity = [0.0, 0.0, -9.81]")
+    scene, _ = load_scene(path)
+    (load,) = scene.loads
+    assert load.kind == "volume"
+    assert load.force[2] == pytest.approx(-7850.0 * 0.06 * 0.02 * 0.02 * 9.81, rel=1e-12)
+
+
+def same_region(a, b):
+    return np.allclose(a.lo, b.lo, rtol=1e-12, atol=1e-15) and np.allclose(a.hi, b.hi, rtol=1e-12, atol=1e-15)
+
+
+def test_paper_file_is_the_python_scene():
+    scene, spec = load_scene(PAPER)
+    ref = beam(l0=spec.spacings[0], length=0.04)
+    assert spec.spacings[0] == 4e-3
+    assert scene.size == pytest.approx(ref.size) and scene.material == ref.material
+    assert scene.nonlinear == ref.nonlinear and scene.monitor == ref.monitor and scene.body is None
+    assert scene.theory == pytest.approx(ref.theory, rel=1e-12)
+    assert len(scene.supports) == len(ref.supports) and len(scene.loads) == len(ref.loads)
+    for a, b in zip(scene.supports, ref.supports):
+        assert same_region(a.region, b.region) and (a.components, a.value, a.kind) == (b.components, b.value, b.kind)
+    for a, b in zip(scene.loads, ref.loads):
+        assert same_region(a.region, b.region) and (a.force, a.kind) == (b.force, b.kind)
+    assert scene.readouts.keys() == ref.readouts.keys()
+    for k, a in scene.readouts.items():
+        b = ref.readouts[k]
+        assert same_region(a.region, b.region)
+        assert (a.axis, a.quantity, a.relative_to, a.scale) == (b.axis, b.quantity, b.relative_to, b.scale)
+    got = run_hmps.solve(scene, "nk", spec.re_factor, tol_res=1e-10)[0]["tip"]
+    want = run_hmps.solve(ref, "nk", spec.re_factor, tol_res=1e-10)[0]["tip"]
+    assert got == pytest.approx(want, rel=1e-10)
+
+
+@pytest.mark.parametrize("example", EXAMPLES, ids=lambda p: p.stem)
+def test_json_content_rebuilds_the_same_scene(example):
+    content, _ = read_content(example)
+    data = json.loads(json.dumps(json_content(content), allow_nan=False))  # strict JSON, as in a case file
+    scene, spec = load_scene(example)
+    assert SCENES["file"](content=data, l0=spec.spacings[-1]) == scene_from_content(content, spec.spacings[-1])
+    assert scene_from_content(data) == scene
+
+
+def test_compare_writes_its_table_and_figure(tmp_path, monkeypatch):
+    from studies.user import compare
+
+    monkeypatch.setenv("HMPS_VV_REPORTS", str(tmp_path / "reports"))
+    monkeypatch.setenv("HMPS_VV_CACHE", str(tmp_path / "cache"))
+    path = edited(tmp_path, "spacings = [0.004, 0.002]", "spacings = [0.004]")
+    path = pathlib.Path(str(path))
+    text = path.read_text().replace('name = "paper_cantilever_L004"', 'name = "tiny"').replace(
+        "refinements = [1, 2, 3]", "refinements = [1, 2]")
+    path.write_text(text)
+    assert compare.main([str(path), "--workers", "1"]) == 0
+    folder = tmp_path / "reports" / "user" / "tiny"
+    table = (folder / "compare.csv").read_text().splitlines()
+    assert table[0] == "read-out,l0 [mm],particles,HMPS,FEM,FEM GCI,HMPS/FEM,observed order,wall time [s]"
+    assert len(table) == 2 and table[1].startswith("tip,4.0,375,")
+    ratio = float(table[1].split(",")[6])
+    assert 1.0 < ratio < 2.0  # HMPS is softer than the converged FEM at 4 mm (1.615 measured)
+    assert (folder / "compare.md").exists() and (folder / "error_vs_time.png").stat().st_size > 0
+    assert list((tmp_path / "cache" / "user_tiny").glob("*.json"))
+    # resumable: a second run reads every case back
+    assert compare.main([str(path), "--workers", "1"]) == 0
