@@ -4,7 +4,7 @@ import ast
 import importlib.util
 import pathlib
 
-_ABBREVIATIONS = ("fig", "figs", "eq", "eqs", "e.g", "i.e", "vs", "cf", "ref", "refs", "no", "approx", "sec")
+_ABBREVIATIONS = ("fig", "figs", "eq", "eqs", "e.g", "i.e", "vs", "cf", "ref", "refs", "no", "approx", "sec", "st")  # "St. Venant"
 
 
 def first_sentence(doc: str) -> str:
