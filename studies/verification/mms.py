@@ -47,6 +47,7 @@ from ..harness.regression import ORDER_ATOL, absolute, rel
 from ..harness.report import save_figure, write_table
 
 STUDY = "verification_mms"
+TABLE = "mms_convergence"  # the name of its table and figure
 EXPECTED_FEM = {"hex1": 2.0, "hex2": 3.0, "hexs2": 3.0}  # L2 order of u: p + 1
 FEM_KINDS = (("linear", 1e-3), ("svk", 1e-3), ("svk", 0.1))
 SVK_STEPS = {1e-3: 1, 0.1: 2}
@@ -270,9 +271,9 @@ def report(records, quick: bool):
             "Local order: between consecutive levels.")
     onote = ("Order: least-squares slope of log error vs log h over all levels, std err its standard error "
              "(blank for two levels); spread: max - min of the local orders of u L2.")
-    return [write_table(rows, STUDY, reading, quick, note, columns=ROW_COLUMNS),
-            write_table(orders, STUDY + "_orders", reading, quick, onote, columns=ORDER_COLUMNS),
-            save_figure(plot(rows), STUDY, reading, quick)]
+    return [write_table(rows, TABLE, reading, quick, note, columns=ROW_COLUMNS),
+            write_table(orders, TABLE + "_orders", reading, quick, onote, columns=ORDER_COLUMNS),
+            save_figure(plot(rows), TABLE, reading, quick)]
 
 
 def regression(records) -> dict:

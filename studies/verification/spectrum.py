@@ -34,6 +34,7 @@ from ..harness.regression import absolute, rel
 from ..harness.report import save_figure, write_table
 
 STUDY = "verification_spectrum"
+TABLE = "operator_spectrum"  # the name of its table and figure
 RE_FACTORS = (2.0, 2.1, 2.5, 3.0, 3.5, 4.0)
 WEIGHTS = sx.WEIGHTS
 KONDO_NAME = "stabilization_convention"
@@ -195,9 +196,9 @@ def report(records, quick: bool):
              "c_K sum_j w z_ij as quoted (a graph Laplacian that also stiffens long waves; agreement on the "
              "spurious subspace H = 0 for kappa = 1.5 S_d / S_K). Both are tabulated; the default of "
              "hmps.analysis.stabilization_convention.kondo_factor is paired with S_c.")
-    return [write_table(df, STUDY, reading, quick, note, columns=COLUMNS),
+    return [write_table(df, TABLE, reading, quick, note, columns=COLUMNS),
             write_table(kf, KONDO_NAME, kreading, quick, knote, columns=KONDO_COLUMNS),
-            save_figure(plot(df), STUDY, reading, quick)]
+            save_figure(plot(df), TABLE, reading, quick)]
 
 
 def regression(records) -> dict:
