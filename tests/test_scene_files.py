@@ -59,6 +59,11 @@ def test_examples_load(example):
     ("components = \"xyz\"", "components = \"xyq\"", "support[0]", "[[support]]", "letters from 'xyz'"),
     ("force = [0.0, 0.0, -5e-3]", "force = [0.0, -5e-3]", "load[0].force", "force = [0.0, -5e-3]",
      "three numbers"),
+    ("force = [0.0, 0.0, -5e-3]", "force = -5e-3", "load[0].force", "force = -5e-3", "three numbers"),
+    ("force = [0.0, 0.0, -5e-3]", "force = [0.0, 0.0, -5e-3, 1.0]", "load[0].force", "force = [0.0, 0.0, -5e-3, 1.0]",
+     "three numbers"),
+    ("force = [0.0, 0.0, -5e-3]", "force = [0.0, 0.0, \"5 mN\"]", "load[0].force[2]", "force = [0.0, 0.0, \"5 mN\"]",
+     "finite number"),
     ("h = 0.01 ", "h = -0.01 ", "run.fem.h", "h = -0.01", "positive"),
     ("nonlinear = false", "nonlinear = 0", "nonlinear", "nonlinear = 0", "true or false"),
 ])
@@ -73,6 +78,84 @@ def test_validation_errors_name_file_field_and_line(tmp_path, old, new, field, f
     assert message in str(err)
     assert err.line == line_of(path, fragment), str(err)
     assert f"line {err.line}" in str(err)
+
+
+def test_a_missing_top_level_key_names_the_top_level(tmp_path):
+    path = edited(tmp_path, 'name = "paper_cantilever_L004"\n', "")
+    with pytest.raises(SceneFileError) as e:
+        load_scene(path)
+    assert e.value.field == "(top level)" and "(top level)" in str(e.value)
+    assert "missing required key 'name'" in str(e.value)
+
+
+@pytest.mark.parametrize("old, new, field, fragment, spacing", [
+    # selects the 4 mm particle centre x = 58 mm, but none of the 2 mm centres (57, 59 mm)
+    ("region = { axis = \"x\", lo = 0.0, hi = 0.02 }", "region = { axis = \"x\", lo = 0.0575, hi = 0.0585 }",
+     "support[0].region", "lo = 0.0575", "l0 = 2 mm (run.spacings[1])"),
+    # no 4 mm centre (58 mm) in [58.5, 60] mm
+    ("region = { axis = \"x\", lo = 0.056, hi = 0.06 }\nforce", "region = { axis = \"x\", lo = 0.0585, hi = 0.06 }\nforce",
+     "load[0].region", "lo = 0.0585", "l0 = 4 mm (run.spacings[0])"),
+    # beyond the body
+    ("region = { axis = \"x\", lo = 0.056, hi = 0.06 }\ncomponent", "region = { axis = \"x\", lo = 0.06, hi = 0.07 }\ncomponent",
+     "readout.tip.region", "lo = 0.06, hi = 0.07", "l0 = 4 mm (run.spacings[0])"),
+])
+def test_a_region_selecting_no_particle_is_refused_at_load(tmp_path, old, new, field, fragment, spacing):
+    path = edited(tmp_path, old, new)
+    with pytest.raises(SceneFileError) as e:
+        load_scene(path)
+    assert e.value.field == field, str(e.value)
+    assert "selects no particle" in str(e.value) and spacing in str(e.value)
+    assert e.value.line == line_of(path, fragment)
+
+
+def test_a_region_on_no_material_is_refused_for_the_fem():
+    """The FEM check alone (no spacing): a region in the opening of the portal frame holds no element."""
+    from continuum.regions import Region
+    from studies.scenes import files
+
+    content, _ = read_content(ROOT / "examples" / "portal_frame.toml")
+    make, _ = files.parse(content)
+    body = make(0.005).body
+    gap = Region((0.05, -np.inf, 0.05), (0.15, np.inf, 0.15))
+    with pytest.raises(SceneFileError, match="no FEM element") as e:
+        files.check_discretization(files._Reader("f.toml", None), body, [(["support", 2, "region"], gap)], ())
+    assert e.value.field == "support[2].region"
+    files.check_discretization(files._Reader("f.toml", None), body,
+                               [(["support", 0, "region"], Region((0, 0, 0), (0.02, 0.02, 0.025)))], (0.005,))
+
+
+H_BEAM = ROOT / "examples" / "h_beam_cantilever.toml"
+
+
+@pytest.mark.parametrize("source, old, new, names, axis, spacing", [
+    # a web 5 mm thick: one particle across at 5 mm (two at 2.5 mm)
+    (H_BEAM, "lo = [0.0, 0.015, 0.01]\nhi = [0.225, 0.025, 0.05]", "lo = [0.0, 0.015, 0.01]\nhi = [0.225, 0.02, 0.05]",
+     "body.box[1]", "y", "l0 = 5 mm (run.spacings[0])"),
+    # a second box 4 mm thick (y) standing on the first: a one-particle wall at 4 mm
+    (PAPER, "hi = [0.06, 0.02, 0.02]\n", "hi = [0.06, 0.02, 0.02]\n[[body.box]]\nlo = [0.0, 0.0, 0.02]\nhi = [0.06, 0.004, 0.04]\n",
+     "body.box[1]", "y", "l0 = 4 mm (run.spacings[0])"),
+    # a hole leaving a wall 4 mm thick (y) over x in [32, 48] mm
+    (PAPER, "hi = [0.06, 0.02, 0.02]\n", "hi = [0.06, 0.02, 0.02]\n[[body.hole]]\nlo = [0.032, 0.004, 0.0]\nhi = [0.048, 0.02, 0.02]\n",
+     "body.box[0] next to body.hole[0]", "y", "l0 = 4 mm (run.spacings[0])"),
+])
+def test_a_part_one_particle_thick_is_refused(tmp_path, source, old, new, names, axis, spacing):
+    text = source.read_text()
+    assert old in text, old
+    path = tmp_path / "thin.toml"
+    path.write_text(text.replace(old, new, 1))
+    with pytest.raises(SceneFileError) as e:
+        load_scene(path)
+    msg = str(e.value)
+    assert e.value.field == names.split()[0], msg
+    assert names in msg and f"1 particle thick along {axis}" in msg and spacing in msg
+    assert "shape matrix" in msg and "all three directions" in msg
+
+
+def test_a_box_bound_off_the_lattice_is_refused(tmp_path):
+    path = edited(tmp_path, "hi = [0.06, 0.02, 0.02]", "hi = [0.06, 0.02, 0.021]")
+    with pytest.raises(SceneFileError, match=r"not a whole number of cells at l0 = 4 mm \(run.spacings\[0\]\)") as e:
+        load_scene(path)
+    assert e.value.field == "body.box[0].hi"
 
 
 def test_syntax_error_names_the_file_and_line(tmp_path):
@@ -150,6 +233,11 @@ def test_compare_writes_its_table_and_figure(tmp_path, monkeypatch):
     ratio = float(table[1].split(",")[6])
     assert 1.0 < ratio < 2.0  # HMPS is softer than the converged FEM at 4 mm (1.615 measured)
     assert (folder / "compare.md").exists() and (folder / "error_vs_time.png").stat().st_size > 0
+    # the fields at the finest spacing: the .vtu named relative to the reports folder, the picture
+    vtu = folder / "hmps_fields_l0_4mm.vtu"
+    assert vtu.stat().st_size > 0 and b"<VTKFile" in vtu.read_bytes()[:200]
+    assert (folder / "von_mises.png").stat().st_size > 0
+    assert not (folder / "load_deflection.png").exists()  # linear scene: no load path
     assert list((tmp_path / "cache" / "user_tiny").glob("*.json"))
     # resumable: a second run reads every case back
     assert compare.main([str(path), "--workers", "1"]) == 0

@@ -66,8 +66,13 @@ every stress in pascals.  The format (``examples/*.toml`` are complete examples)
 What the format refuses (with an :class:`SceneFileError`, an :class:`InputError` naming the
 field, the file and its line): unknown keys, wrong types, missing required fields, a value
 the scene vocabulary refuses, loads only one solver takes (``"face"``, ``"point"``: the
-particle solver takes a total force over particles only; use a volume load over a thin slab)
-and von Mises read-outs (not in the read-out vocabulary).  Nothing that changes an answer is
+particle solver takes a total force over particles only; use a volume load over a thin slab),
+von Mises read-outs (not in the read-out vocabulary), and, checked on the lattice of every
+spacing of ``[run] spacings`` when the file is loaded (:func:`check_discretization`): a box or
+hole bound that is not a whole number of cells, a support, load or read-out region that selects
+no particle at some spacing or no FEM element / node, and a body with a part thinner than
+:data:`MIN_CELLS_ACROSS` particles along some axis (HMPS's shape matrix needs neighbours in all
+three directions).  Nothing that changes an answer is
 defaulted: no default material, spacing, influence radius or FEM element size.
 """
 from dataclasses import dataclass
@@ -98,6 +103,15 @@ DEFAULT_REFINEMENTS = (1, 2, 3)
 """Meshes h/1, h/2, h/3 of the Richardson reference (as every study's FEM reference)."""
 INF_TEXT = {"inf": math.inf, "+inf": math.inf, "-inf": -math.inf}
 """Open region sides as strings: how :func:`json_content` writes TOML's ``inf`` (JSON has none)."""
+MIN_CELLS_ACROSS = 2
+"""Fewest particles across any part of a body, along every axis: a particle whose neighbours all
+lie in its own lattice plane (a wall one particle thick) has a singular shape matrix
+sum_j w_ij r_ij r_ij^T, so HMPS cannot form its deformation gradient."""
+SELECT_TOL = 1e-6
+"""Tolerance of a particle centre on a region bound, in units of l0 (hmps.setup.lattice.select)."""
+GEOMETRY_TOL = 1e-9
+"""Round-off tolerance, relative, of a box bound on the lattice and of a region bound on the FEM
+mesh planes (hmps.setup.lattice.cells_along, fem_reference.mesh.REL_TOL)."""
 SOLVERS = ("dr", "dli", "adr", "kd", "nk")  # hmps.static.STATIC_METHODS (not imported: studies import no solver here)
 ELEMENTS = ("hex1", "hex2", "hexs2")
 
@@ -128,10 +142,11 @@ class RunSpec:
 # ---------------------------------------------------------------- locating a field in the text
 
 def _field_name(path) -> str:
+    """``support[2].region`` of the path ``["support", 2, "region"]``; ``(top level)`` for the file itself."""
     out = ""
     for p in path:
         out += f"[{p}]" if isinstance(p, int) else (f".{p}" if out else str(p))
-    return out
+    return out or "(top level)"
 
 
 HEADER = re.compile(r"^\s*(\[\[?)\s*([^\]]+?)\s*\]\]?")
@@ -293,6 +308,12 @@ def parse(content: dict, file: str = "<content>", text: str | None = None):
     supports = _supports(r, content["support"])
     loads = _loads(r, content["load"], body)
     readouts = _readouts(r, content["readout"])
+    regions = [(["support", k, "region"], s.region) for k, s in enumerate(supports)]
+    regions += [(["load", k, "region"], ld.region) for k, ld in enumerate(loads) if "gravity" not in content["load"][k]]
+    for rname, ro in readouts.items():
+        regions.append((["readout", rname, "region"], ro.region))
+        if ro.relative_to is not None:
+            regions.append((["readout", rname, "relative_to"], ro.relative_to))
     if "monitor" in content:
         monitor = r.string(content["monitor"], ["monitor"], tuple(readouts))
         if readouts[monitor].quantity != "displacement":
@@ -319,7 +340,130 @@ def parse(content: dict, file: str = "<content>", text: str | None = None):
             body=None if one_box else body))
 
     scene(spec.spacings[0])  # the scene's own checks, once
+    check_discretization(r, body, regions, spec.spacings)
     return scene, spec
+
+
+# ---------------------------------------------------------------- checks on the discretizations
+
+def _spacing(l0: float, k: int) -> str:
+    return f"l0 = {l0 * 1e3:g} mm (run.spacings[{k}])"
+
+
+def occupancy(body: Body, l0: float) -> np.ndarray:
+    """Boolean grid (nx, ny, nz) of the l0-cells of the bounding box whose centres lie in the body:
+    the particles of :func:`hmps.setup.lattice.body_lattice`, without building their positions.
+    Box bounds must be whole numbers of cells (checked by :func:`check_discretization`)."""
+    n = [max(1, round(s / l0)) for s in body.size]
+    c = [(np.arange(m) + 0.5) * l0 for m in n]
+    occ = np.zeros(n, dtype=bool)
+    for b in body.boxes:
+        m = [(c[d] >= b.lo[d]) & (c[d] <= b.hi[d]) for d in range(3)]
+        occ |= m[0][:, None, None] & m[1][None, :, None] & m[2][None, None, :]
+    for h in body.holes:
+        m = [(c[d] > h.lo[d]) & (c[d] < h.hi[d]) for d in range(3)]
+        occ &= ~(m[0][:, None, None] & m[1][None, :, None] & m[2][None, None, :])
+    return occ
+
+
+def _cell_range(box: Box, l0: float, grow: int = 0) -> tuple:
+    """The slices of the cells of ``box`` in the occupancy grid (widened by ``grow`` cells)."""
+    return tuple(slice(max(0, round(box.lo[d] / l0) - grow), round(box.hi[d] / l0) + grow) for d in range(3))
+
+
+def thin_cells(occ: np.ndarray) -> list:
+    """Per axis, the mask of occupied cells with no occupied neighbour on either side along it
+    (a part one particle thick along that axis)."""
+    out = []
+    for d in range(3):
+        pad = np.pad(occ, [(1, 1) if e == d else (0, 0) for e in range(3)])
+        lo = [slice(None)] * 3
+        hi = [slice(None)] * 3
+        lo[d], hi[d] = slice(0, -2), slice(2, None)
+        out.append(occ & ~pad[tuple(lo)] & ~pad[tuple(hi)])
+    return out
+
+
+def _fem_cells(body: Body, regions) -> tuple:
+    """(bounds per axis, body mask) of the cells between consecutive FEM node planes of the
+    coarsest mesh that every refinement keeps: the box, hole and region bounds (every element
+    of every mesh lies in one of them, and each is wholly in or out of the body and of every region)."""
+    size = body.size
+    bounds = []
+    for d in range(3):
+        tol = GEOMETRY_TOL * size[d]
+        cuts = set(body.breakpoints(d)) | {0.0, size[d]}
+        for _, reg in regions:
+            cuts |= {float(v) for v in (reg.lo[d], reg.hi[d]) if math.isfinite(v) and tol < v < size[d] - tol}
+        cuts = np.array(sorted(cuts))
+        bounds.append(cuts[np.concatenate([[True], np.diff(cuts) > tol])])
+    mids = [0.5 * (b[1:] + b[:-1]) for b in bounds]
+    X, Y, Z = np.meshgrid(*mids, indexing="ij")
+    inside = body.contains(np.column_stack([X.ravel(), Y.ravel(), Z.ravel()])).reshape(X.shape)
+    return bounds, inside
+
+
+def _fem_selects(region: Region, bounds, inside: np.ndarray) -> bool:
+    """True if the FEM meshes have an element in ``region`` (a region with volume: an element
+    centroid inside) or a facet / node on it (a flat region: a body cell touching it)."""
+    masks = []
+    for d in range(3):
+        a, b = bounds[d][:-1], bounds[d][1:]
+        lo, hi = region.lo[d], region.hi[d]
+        if lo == hi:
+            tol = GEOMETRY_TOL * (bounds[d][-1] - bounds[d][0])
+            masks.append((a <= lo + tol) & (b >= hi - tol))
+        else:
+            mid = 0.5 * (a + b)
+            masks.append((mid >= lo) & (mid <= hi))
+    return bool(inside[np.ix_(*masks)].any())
+
+
+def check_discretization(r: _Reader, body: Body, regions, spacings) -> None:
+    """Refuse, with a SceneFileError naming the field and the spacing, what would fail or
+    silently mislead at run time: a box or hole bound that is not a whole number of cells at some
+    spacing; a region (``(path, Region)`` pairs) that selects no particle at some spacing, or no
+    FEM element / node; a body with a part thinner than :data:`MIN_CELLS_ACROSS` particles along
+    an axis.  Works on boolean occupancy grids (one byte per cell, no neighbour search)."""
+    parts = [("box", k, b) for k, b in enumerate(body.boxes)] + [("hole", k, h) for k, h in enumerate(body.holes)]
+    for j, l0 in enumerate(spacings):
+        for key, k, b in parts:
+            for end in ("lo", "hi"):
+                for d, v in enumerate(getattr(b, end)):
+                    n = v / l0
+                    if abs(n - round(n)) > GEOMETRY_TOL * max(abs(n), 1.0):
+                        raise r.error(["body", key, k, end], f"bound {end}[{d}] = {v:g} m is not a whole number of "
+                                      f"cells at {_spacing(l0, j)}: the particle lattice fills every box exactly")
+        occ = occupancy(body, l0)
+        tol = SELECT_TOL * l0
+        for path, reg in regions:
+            masks = []
+            for d in range(3):
+                c = (np.arange(occ.shape[d]) + 0.5) * l0
+                masks.append((c >= reg.lo[d] - tol) & (c <= reg.hi[d] + tol))
+            if not occ[np.ix_(*masks)].any():
+                raise r.error(path, f"{reg.describe()} selects no particle at {_spacing(l0, j)}: a region selects "
+                              "the particles whose centres ((i + 1/2) l0 from the body's corner) lie in it, so it "
+                              "must reach over a particle centre of the body (a slab at least l0 thick on the cells)")
+        thin = thin_cells(occ)
+        for d, mask in enumerate(thin):
+            if not mask.any():
+                continue
+            boxes = [f"body.box[{k}]" for k, b in enumerate(body.boxes) if mask[_cell_range(b, l0)].any()]
+            holes = [f"body.hole[{k}]" for k, h in enumerate(body.holes) if mask[_cell_range(h, l0, 1)].any()]
+            i = np.argwhere(mask)[0]
+            at = ", ".join(f"{'xyz'[e]} = {(i[e] + 0.5) * l0 * 1e3:g} mm" for e in range(3) if e != d)
+            first = next(k for k, b in enumerate(body.boxes) if mask[_cell_range(b, l0)].any())
+            raise r.error(["body", "box", first],
+                          f"{' and '.join(boxes)}{' next to ' + ' and '.join(holes) if holes else ''} leave(s) a part "
+                          f"1 particle thick along {'xyz'[d]} at {_spacing(l0, j)} (e.g. at {at}): HMPS's shape "
+                          f"matrix needs neighbours in all three directions, so every part of the body must be at "
+                          f"least {MIN_CELLS_ACROSS} particles ({MIN_CELLS_ACROSS} l0) across; thicken it or use a "
+                          "finer spacing")
+    bounds, inside = _fem_cells(body, regions)
+    for path, reg in regions:
+        if not _fem_selects(reg, bounds, inside):
+            raise r.error(path, f"{reg.describe()} selects no FEM element or node: no part of the body lies in it")
 
 
 def _body(r: _Reader, value, material) -> Body:
