@@ -23,6 +23,12 @@ sparse matrix:
   tangent of the 1,908 HexS2 elements of the finest Fig. 5 elastica mesh: 0.30 s (former
   einsum tangent, ``Scatter``, ``K[free][:, free]``) -> 0.086 s.
 
+Material parameters ``mu``, ``lam`` of :func:`linear_element_matrices`,
+:func:`svk_element_forces` and :func:`svk_element_tangents` (and of the chunk / parts
+functions behind them) are scalars or per-element arrays of shape (n_elements,) (a body of
+several materials; the scalar path is unchanged, bit for bit).  The :class:`ReducedPattern`
+gather of parts takes scalars only (single-material models).
+
 Notation: ``G[e, q, a, J]`` reference gradient of scalar basis function a, ``dx[e, q]``
 quadrature weight times Jacobian; vector dof (a, i) is component i of basis function a.
 """
@@ -32,6 +38,7 @@ import numpy as np
 import scipy.sparse as sp
 from numba import njit
 
+from continuum.errors import InputError
 from continuum.material import green_lagrange, svk_pk2
 
 CHUNK_ENTRIES = 300_000
@@ -344,7 +351,13 @@ class ReducedPattern:
     def assemble_parts(self, parts, lam: float, mu: float, coupling: np.ndarray | None = None):
         """As :meth:`assemble`, from element matrices in parts ``(slice, t1, X, D)``
         (:func:`linear_element_parts`, :func:`svk_tangent_parts`), composed and gathered in one
-        pass without forming the element matrices (the coupling term forms those it needs)."""
+        pass without forming the element matrices (the coupling term forms those it needs).
+        Per-element ``lam``, ``mu`` (n_elements,) compose the element matrices chunk by chunk."""
+        if np.ndim(lam) or np.ndim(mu):
+            ne = self.edofs.shape[0]
+            lam, mu = per_element(lam, ne, "lam"), per_element(mu, ne, "mu")
+            chunks = ((s, _compose(t1, X, D, _take(lam, s, 0), _take(mu, s, 0))) for s, t1, X, D in parts)
+            return self.assemble(chunks, coupling)
         if coupling is not None:
             return self.assemble(((s, _compose(t1, X, D, lam, mu)) for s, t1, X, D in parts), coupling)
         data = self.new_data()
@@ -411,6 +424,25 @@ class ReducedPattern:
 
 # --------------------------------------------------------------------------- element operators
 
+def per_element(value, ne: int, name: str):
+    """``value`` as a float if it is a scalar, else as a float array of shape (ne,)
+    (a Lame parameter per element); InputError naming ``name`` otherwise."""
+    if np.ndim(value) == 0:
+        return float(value)
+    v = np.asarray(value, dtype=float)
+    if v.shape != (ne,):
+        raise InputError(name, f"a per-element {name} needs shape ({ne},), got {v.shape}")
+    return v
+
+
+def _take(value, s: slice, ndim: int):
+    """The elements ``s`` of a per-element parameter, shaped to broadcast against arrays of
+    ``1 + ndim`` axes (element first); a scalar unchanged."""
+    if isinstance(value, float):
+        return value
+    return value[s].reshape((-1,) + (1,) * ndim)
+
+
 def _chunks(ne: int, m: int):
     step = max(1, CHUNK_ENTRIES // (m * m))
     for s in range(0, ne, step):
@@ -436,6 +468,10 @@ def _compose(t1, X6, D, lam, mu):
     """Element matrices K_(ai)(bk) = lam t1_(ai)(bk) + mu t1_(ak)(bi) + mu X_ikab + delta_ik D_ab
     from the parts (X in its symmetric layout X6[e, sym(i, k), pair(a, b)], or None)."""
     c, nbf = D.shape[0], D.shape[1]
+    if np.ndim(lam):  # per-element parameters of these c elements, (c,)
+        lam = np.reshape(lam, (c, 1, 1, 1, 1))
+    if np.ndim(mu):
+        mu = np.reshape(mu, (c, 1, 1, 1, 1))
     t1 = t1.reshape(c, nbf, 3, nbf, 3)
     k = lam * t1 + mu * t1.transpose(0, 1, 4, 3, 2)
     if X6 is not None:
@@ -452,12 +488,13 @@ def linear_element_parts(G: np.ndarray, dx: np.ndarray, mu: float, lam: float):
     first q-sum, D = mu sum_q dx g_a.g_b; the q-sums as batched matrix products (BLAS).
     """
     ne, nq, nbf, _ = G.shape
+    mu = per_element(mu, ne, "mu")
     for s in _chunks(ne, 3 * nbf):
         g, w = G[s], dx[s]
         c = g.shape[0]
         A = g.reshape(c, nq, 3 * nbf)
         t1 = np.matmul((A * w[:, :, None]).transpose(0, 2, 1), A)
-        D = np.matmul((g * (mu * w)[:, :, None, None]).transpose(0, 2, 1, 3).reshape(c, nbf, nq * 3),
+        D = np.matmul((g * (_take(mu, s, 1) * w)[:, :, None, None]).transpose(0, 2, 1, 3).reshape(c, nbf, nq * 3),
                       g.transpose(0, 1, 3, 2).reshape(c, nq * 3, nbf))
         yield s, t1, None, D
 
@@ -502,8 +539,10 @@ def linear_class_parts(G: np.ndarray, dx: np.ndarray, mu: float, lam: float, rep
 def linear_element_chunks(G: np.ndarray, dx: np.ndarray, mu: float, lam: float):
     """Small-strain isotropic stiffness, yielded as ``(slice, k)`` with k (n_s, 3 nbf, 3 nbf)
     (0.65 -> 0.37 s for 4,096 HexS2 elements against the former einsum)."""
+    ne = G.shape[0]
+    mu, lam = per_element(mu, ne, "mu"), per_element(lam, ne, "lam")
     for s, t1, X, D in linear_element_parts(G, dx, mu, lam):
-        yield s, _compose(t1, X, D, lam, mu)
+        yield s, _compose(t1, X, D, _take(lam, s, 0), _take(mu, s, 0))
 
 
 def linear_element_matrices(G: np.ndarray, dx: np.ndarray, mu: float, lam: float) -> np.ndarray:
@@ -585,6 +624,22 @@ def _svk_point_stresses(F, w, mu, lam, first_piola):
     return out
 
 
+def _point_stresses(F, w, mu, lam, first_piola):
+    """:func:`_svk_point_stresses` for scalar or per-element (n_elements,) ``mu``, ``lam``.
+
+    The stress is linear in (mu, lam): with per-element parameters it is composed from the
+    two unit-parameter passes, ``mu_e S(1, 0) + lam_e S(0, 1)`` (exact up to round-off; the
+    scalar path is the one Numba pass as before)."""
+    ne = F.shape[0]
+    mu, lam = per_element(mu, ne, "mu"), per_element(lam, ne, "lam")
+    if isinstance(mu, float) and isinstance(lam, float):
+        return _svk_point_stresses(F, w, mu, lam, first_piola)
+    mu, lam = np.broadcast_to(mu, (ne,)), np.broadcast_to(lam, (ne,))
+    s_mu = _svk_point_stresses(F, w, 1.0, 0.0, first_piola)
+    s_lam = _svk_point_stresses(F, w, 0.0, 1.0, first_piola)
+    return mu[:, None, None, None] * s_mu + lam[:, None, None, None] * s_lam
+
+
 def _gradients_t(G: np.ndarray, G_t: np.ndarray | None) -> np.ndarray:
     if G_t is None:
         ne, nq, nbf, _ = G.shape
@@ -599,7 +654,7 @@ def svk_element_forces(G, dx, ue, mu, lam, G_t=None) -> np.ndarray:
     (:attr:`~.model.FemModel.G_t`, formed here if not given), the stresses in one Numba pass:
     75 -> 12 ms for 1,908 HexS2 elements against the former einsum."""
     ne, nq, nbf, _ = G.shape
-    P = _svk_point_stresses(deformation_gradient(G, ue), dx, mu, lam, True)  # P dx
+    P = _point_stresses(deformation_gradient(G, ue), dx, mu, lam, True)  # P dx
     return np.matmul(_gradients_t(G, G_t), P.transpose(0, 1, 3, 2).reshape(ne, nq * 3, 3))
 
 
@@ -650,12 +705,18 @@ def svk_tangent_parts(G, dx, ue, mu, lam, G_t=None):
     """
     ne, nq, nbf, _ = G.shape
     G_t = _gradients_t(G, G_t)
+    mu, lam = per_element(mu, ne, "mu"), per_element(lam, ne, "lam")
+    uniform = isinstance(mu, float) and isinstance(lam, float)
     for s in _chunks(ne, 3 * nbf):
         g, w = G[s], dx[s]
         m = g.shape[0]
         gT = g.transpose(0, 1, 3, 2)
         F = deformation_gradient(g, ue[s])
-        Sw, FF = _svk_tangent_points(F, w, mu, lam)  # S dx, sym(F F^T) dx
+        if uniform:
+            Sw, FF = _svk_tangent_points(F, w, mu, lam)  # S dx, sym(F F^T) dx
+        else:
+            _, FF = _svk_tangent_points(F, w, 0.0, 0.0)
+            Sw = _point_stresses(F, w, _take(mu, s, 0), _take(lam, s, 0), False)
         A = np.matmul(g, F.transpose(0, 1, 3, 2)).reshape(m, nq, 3 * nbf)  # A[e,q,(a,i)] = F_iJ g_aJ
         t1 = np.matmul((A * w[:, :, None]).transpose(0, 2, 1), A)
         X6 = np.matmul(FF.transpose(0, 2, 1), _gradient_pairs(g))
@@ -667,8 +728,10 @@ def svk_tangent_parts(G, dx, ue, mu, lam, G_t=None):
 def svk_tangent_chunks(G, dx, ue, mu, lam, G_t=None):
     """Consistent tangent dr/du, yielded as ``(slice, k)`` with k (n_s, 3 nbf, 3 nbf) (see
     :func:`svk_tangent_parts`)."""
+    ne = G.shape[0]
+    mu, lam = per_element(mu, ne, "mu"), per_element(lam, ne, "lam")
     for s, t1, X6, D in svk_tangent_parts(G, dx, ue, mu, lam, G_t):
-        yield s, _compose(t1, X6, D, lam, mu)
+        yield s, _compose(t1, X6, D, _take(lam, s, 0), _take(mu, s, 0))
 
 
 def svk_element_tangents(G, dx, ue, mu, lam) -> np.ndarray:

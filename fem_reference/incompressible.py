@@ -35,6 +35,7 @@ def _reduced_gradients(model: FemModel):
 
 def sri_stiffness(model: FemModel):
     """Global SRI stiffness (CSR, all dofs) of a Hex2 model: mu part full, lam part 2x2x2."""
+    model.require_one_material("selective reduced integration")
     G_r, dx_r = _reduced_gradients(model)
     mat = model.material
     k_mu = linear_element_matrices(model.G, model.dx, mat.mu, 0.0)
@@ -44,6 +45,7 @@ def sri_stiffness(model: FemModel):
 
 def sri_element_chunks(model: FemModel):
     """SRI element matrices of a Hex2 model, yielded as ``(slice, k)`` (the two rules chunk alike)."""
+    model.require_one_material("selective reduced integration")
     G_r, dx_r = _reduced_gradients(model)
     mat = model.material
     for (s, k_mu), (_, k_lam) in zip(linear_element_chunks(model.G, model.dx, mat.mu, 0.0),

@@ -9,7 +9,9 @@ element level from the elements that touch a prescribed value) and :func:`solve_
 The linear stiffness is computed once per class of congruent elements
 (:func:`~.assembly.element_classes`) and gathered into the pattern in one pass.
 ``method="superlu"`` runs the former path (full matrix through ``Scatter``,
-``K[free][:, free]``, ordering, ``A[p][:, p]``, SuperLU), kept as the reference.
+``K[free][:, free]``, ordering, ``A[p][:, p]``, SuperLU), kept as the reference; models
+with mean constraints or with several materials (per-element Lame parameters) take the
+full-matrix path at every method (:func:`full_matrix_path`).
 
 Measured (``reports/benchmarks/fem_linear_algebra.json``), HexS2 cantilever 0.16 x 0.02 x
 0.02 m, 8 elements through the depth, 59,427 dofs: ``solve_linear`` (the model built
@@ -48,8 +50,8 @@ class LinearResult:
 
 def stiffness(model: FemModel):
     """Global small-strain stiffness matrix (CSR, all dofs)."""
-    mat = model.material
-    return model.scatter.matrix(linear_element_matrices(model.G, model.dx, mat.mu, mat.lam))
+    mu, lam = model.lame()
+    return model.scatter.matrix(linear_element_matrices(model.G, model.dx, mu, lam))
 
 
 def reduced_system(model: FemModel, K, rhs, u_fixed=None):
@@ -138,8 +140,9 @@ def solve_reduced(model: FemModel, A, b, method: str = "auto", rtol: float = DEF
 def full_matrix_path(model: FemModel, method: str) -> bool:
     """Whether the model's systems go the full-matrix way (:func:`solve_reduced`): the ``superlu``
     reference, and models with mean constraints (their elimination ``T^T A T`` is not on the
-    reduced block pattern of :class:`~.solvers.ReducedSolver`)."""
-    return model_method(model, method) == "superlu" or bool(model.constraints)
+    reduced block pattern of :class:`~.solvers.ReducedSolver`) and models of several materials
+    (per-element Lame parameters; the class-based parts assume one material)."""
+    return model_method(model, method) == "superlu" or bool(model.constraints) or model.multi_material
 
 
 def model_method(model: FemModel, method: str) -> str:
@@ -170,7 +173,8 @@ def assemble_reduced(model: FemModel, chunks=None, u_fixed: np.ndarray | None = 
         up = np.zeros(model.n_dof)
         up[model.fixed] = u_fixed[model.fixed]
     if parts is not None:
-        out = pattern.assemble_parts(parts, model.material.lam, model.material.mu, up)
+        mu, lam = model.lame()
+        out = pattern.assemble_parts(parts, lam, mu, up)
     else:
         out = pattern.assemble(chunks, up)
     return (out, None) if up is None else out

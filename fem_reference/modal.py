@@ -32,6 +32,7 @@ def _mass(u, v, w):
 
 def mass_matrix(model: FemModel) -> sp.csr_matrix:
     """Consistent mass matrix (all DOFs, CSR), ``rho`` times the scalar mass in each component."""
+    model.require_one_material("the modal analysis")
     m = _mass.assemble(model.basis)
     return (model.material.rho * sp.kron(m, sp.identity(3), format="csr")).tocsr()
 
@@ -44,6 +45,7 @@ def scalar_mass_elements(model: FemModel) -> np.ndarray:
 
 def shifted_solver(model: FemModel, shift: float):
     """The model's direct solver factorizing ``K - shift M`` (free dofs); returns ``apply(b)``."""
+    model.require_one_material("the modal analysis")
     mat = model.material
     ms = -shift * mat.rho * scalar_mass_elements(model)
     parts = ((s, t1, X, D + ms[s]) for s, t1, X, D in linear_element_parts(model.G, model.dx, mat.mu, mat.lam))

@@ -4,7 +4,11 @@
 onto a structured hexahedral mesh: the mesh gets node planes at every region bound,
 supports become constrained dofs, loads become a consistent external force vector.  With a
 ``body`` (a union of boxes, :class:`continuum.body.Body`) the mesh is that of
-:func:`.mesh.body_mesh`; the FEM takes one material, so a body of several materials is refused.
+:func:`.mesh.body_mesh`, and each element takes the material of the box holding its centroid
+(first listed box wins, as in :meth:`continuum.body.Body.material_index`).  A model whose
+elements use one material keeps the scalar ``material`` (the fast class-based assembly);
+with several, ``mu_e`` / ``lam_e`` / ``rho_e`` hold the per-element parameters and the
+solvers take the full-matrix path (:func:`.linear.full_matrix_path`).
 """
 from __future__ import annotations
 
@@ -60,6 +64,26 @@ class FemModel:
     _reduced: ReducedPattern | None = field(default=None, repr=False)
     _solvers: dict = field(default_factory=dict, repr=False)  # method -> solvers.ReducedSolver (linear.reduced_solver)
     _gt: np.ndarray | None = field(default=None, repr=False)
+    mu_e: np.ndarray | None = field(default=None, repr=False)  # per-element Lame mu [Pa] (None: one material)
+    lam_e: np.ndarray | None = field(default=None, repr=False)  # per-element Lame lambda [Pa]
+    rho_e: np.ndarray | None = field(default=None, repr=False)  # per-element density [kg/m^3]
+
+    @property
+    def multi_material(self) -> bool:
+        """True if the elements carry several materials (per-element ``mu_e``, ``lam_e``)."""
+        return self.mu_e is not None
+
+    def lame(self):
+        """``(mu, lam)``: the per-element arrays (n_elements,) of a multi-material model, else the
+        material's scalars (the argument of the :mod:`.assembly` operators)."""
+        if self.mu_e is not None:
+            return self.mu_e, self.lam_e
+        return self.material.mu, self.material.lam
+
+    def require_one_material(self, what: str) -> None:
+        """InputError if the model has several materials (``what`` does not support them)."""
+        if self.mu_e is not None:
+            raise InputError("body", f"{what} takes a model of one material; this one has several")
 
     @property
     def n_dof(self) -> int:
@@ -168,8 +192,9 @@ def build_model(size, h: float, element: str, supports, loads, material: Materia
     """Mesh the body ``size`` with target element edge ``h / refine`` and apply the scene.
 
     ``readouts`` are extra regions (read-out boxes or planes) to align node planes with.
-    ``body`` (optional, a :class:`continuum.body.Body` of bounding box ``[0, size]`` and of one
-    material, ``material``) meshes that union of boxes instead of the box ``[0, size]``.
+    ``body`` (optional, a :class:`continuum.body.Body` of bounding box ``[0, size]`` whose
+    default material is ``material``) meshes that union of boxes instead of the box
+    ``[0, size]``; its elements take the material of their box (:func:`element_materials`).
     """
     t0 = time.perf_counter()
     element_spec(element)
@@ -180,10 +205,6 @@ def build_model(size, h: float, element: str, supports, loads, material: Materia
     if body is None:
         mesh = box_mesh(size, h, scene_regions(supports, loads, readouts), refine)
     else:
-        if not body.homogeneous:
-            raise InputError("body", f"the FEM reference with several materials is not supported yet "
-                                     f"(the body has {len(body.materials())}: E = "
-                                     f"{', '.join(f'{m.E:g}' for m in body.materials())} Pa)")
         if body.material != material:
             raise InputError("material", "the FEM material must be the body's material")
         if not np.allclose(body.size, size, rtol=1e-12, atol=0.0):
@@ -212,6 +233,26 @@ def build_model(size, h: float, element: str, supports, loads, material: Materia
     constrained = np.concatenate([d for d, _ in constraints]) if constraints else np.zeros(0, np.int64)
     if np.any(held[constrained]) or len(np.unique(constrained)) != len(constrained):
         raise InputError("supports", "a mean support shares degrees of freedom with another support")
+    per_element = {}
+    if body is not None:
+        material, per_element = element_materials(body, mesh)
     return FemModel(size, element.lower(), material, mesh, basis, gradients(basis), basis.dx,
                     vector_element_dofs(basis), fixed, free, f, time.perf_counter() - t0, u_fixed=u_fixed,
-                    constraints=constraints)
+                    constraints=constraints, **per_element)
+
+
+def element_materials(body, mesh):
+    """``(material, arrays)`` of the mesh's elements in ``body``: each element takes the material
+    at its centroid (:meth:`continuum.body.Body.material_index`, first box wins).  If the
+    elements use one material (even one that is not the body's default: ``Body.materials``
+    lists the default whether or not a box uses it) that is ``material`` and ``arrays`` is
+    empty; else ``material`` is the body's default and ``arrays`` holds ``mu_e``, ``lam_e``,
+    ``rho_e`` (n_elements,)."""
+    mats = body.materials()
+    index = body.material_index(mesh.p[:, mesh.t].mean(axis=1).T)
+    used = np.unique(index)
+    if used.size == 1:
+        return mats[int(used[0])], {}
+    arrays = {f"{attr}_e": np.array([getattr(m, attr) for m in mats], dtype=float)[index]
+              for attr in ("mu", "lam", "rho")}
+    return body.material, arrays

@@ -6,7 +6,8 @@ values of the elements sharing a vertex.  Cell averaging is used instead of an L
 projection because the projected von Mises stress overshoots (negative minima).
 :func:`point_stresses` evaluates the same measures exactly at given points (the element's
 own gradient there), for pictures and point checks that must not smear a stress gradient
-over an element.  ``kinematics="linear"`` uses the small-strain measures (PK2 = Cauchy
+over an element.  Each point takes its element's material (per-element Lame parameters of a
+multi-material model, :attr:`~.model.FemModel.mu_e`).  ``kinematics="linear"`` uses the small-strain measures (PK2 = Cauchy
 = C : eps), ``"green"`` the SVK law with F = I + grad u.
 """
 from __future__ import annotations
@@ -25,7 +26,7 @@ from .model import FemModel
 def quadrature_stresses(model: FemModel, u: np.ndarray, kinematics: str = "green") -> dict:
     """F, PK2 S, Cauchy sigma and their von Mises values at every quadrature point."""
     ue = u[model.edofs].reshape(model.edofs.shape[0], -1, 3)
-    return _measures(model, deformation_gradient(model.G, ue), kinematics)
+    return _measures(model, deformation_gradient(model.G, ue), kinematics, np.arange(model.edofs.shape[0]))
 
 
 def point_stresses(model: FemModel, u: np.ndarray, points, kinematics: str = "green") -> dict:
@@ -47,18 +48,23 @@ def point_stresses(model: FemModel, u: np.ndarray, points, kinematics: str = "gr
         edofs = vector_element_dofs(basis)
         ue = u[edofs].reshape(len(sel), -1, 3)
         F[sel] = deformation_gradient(gradients(basis), ue)[:, 0]
-    return _measures(model, F, kinematics)
+    return _measures(model, F, kinematics, cells)
 
 
-def _measures(model: FemModel, F: np.ndarray, kinematics: str) -> dict:
-    mat = model.material
+def _measures(model: FemModel, F: np.ndarray, kinematics: str, cells: np.ndarray) -> dict:
+    """Stress measures at deformation gradients ``F`` (n, ..., 3, 3) of the elements ``cells`` (n,)."""
+    if model.multi_material:  # the element's Lame parameters, broadcast over its points
+        shape = (-1,) + (1,) * (F.ndim - 1)
+        mu, lam = model.mu_e[cells].reshape(shape), model.lam_e[cells].reshape(shape)
+    else:
+        mu, lam = model.material.mu, model.material.lam
     if kinematics == "green":
-        S = svk_stress(F, mat.mu, mat.lam)
+        S = svk_stress(F, mu, lam)
         sigma = cauchy(F, S)
     elif kinematics == "linear":
         H = F - np.eye(3)
         eps = 0.5 * (H + np.swapaxes(H, -1, -2))
-        S = 2.0 * mat.mu * eps + mat.lam * np.trace(eps, axis1=-2, axis2=-1)[..., None, None] * np.eye(3)
+        S = 2.0 * mu * eps + lam * np.trace(eps, axis1=-2, axis2=-1)[..., None, None] * np.eye(3)
         sigma = S
     else:
         raise InputError("kinematics", f"kinematics must be 'green' or 'linear', got {kinematics!r}")

@@ -24,7 +24,9 @@ predictor trial: one internal-force evaluation.  ``SvkResult.timings`` splits th
 time into assembly, analysis, factorization, solve and residual (internal forces) and
 counts analyses and factorizations.  ``method="superlu"`` runs the former path (full
 tangent, ``K[free][:, free]``, ordering and SuperLU at every iteration), kept as the
-reference of the tests and benchmarks; both give the same iterates to round-off.
+reference of the tests and benchmarks; both give the same iterates to round-off.  A model
+of several materials (per-element Lame parameters, :attr:`~.model.FemModel.mu_e`) and a
+model with mean constraints take the full-tangent path at every method.
 """
 from __future__ import annotations
 
@@ -81,22 +83,22 @@ def _element_dofs(model: FemModel, u: np.ndarray) -> np.ndarray:
 
 def internal_force(model: FemModel, u: np.ndarray) -> np.ndarray:
     """Global internal force vector f_int(u) (3 N,)."""
-    mat = model.material
-    fe = svk_element_forces(model.G, model.dx, _element_dofs(model, u), mat.mu, mat.lam, model.G_t)
+    mu, lam = model.lame()
+    fe = svk_element_forces(model.G, model.dx, _element_dofs(model, u), mu, lam, model.G_t)
     return np.bincount(model.edofs.ravel(), weights=fe.ravel(), minlength=model.n_dof)
 
 
 def tangent(model: FemModel, u: np.ndarray):
     """Consistent tangent d f_int / d u (CSR, all dofs)."""
-    mat = model.material
-    return model.scatter.matrix(svk_element_tangents(model.G, model.dx, _element_dofs(model, u), mat.mu, mat.lam))
+    mu, lam = model.lame()
+    return model.scatter.matrix(svk_element_tangents(model.G, model.dx, _element_dofs(model, u), mu, lam))
 
 
 def reduced_tangent(model: FemModel, u: np.ndarray) -> np.ndarray:
     """The tangent at ``u`` assembled straight into the model's reduced pattern (its block data)."""
-    mat = model.material
-    parts = svk_tangent_parts(model.G, model.dx, _element_dofs(model, u), mat.mu, mat.lam, model.G_t)
-    return model.reduced.assemble_parts(parts, mat.lam, mat.mu)
+    mu, lam = model.lame()
+    parts = svk_tangent_parts(model.G, model.dx, _element_dofs(model, u), mu, lam, model.G_t)
+    return model.reduced.assemble_parts(parts, lam, mu)
 
 
 def _timer():

@@ -12,6 +12,7 @@ from studies.scenes import SCENES, midspan_beam
 COARSE = {"axial_bar": {"l0": 5e-3}, "shear_block": {"l0": 2.5e-3}, "cantilever": {"l0": 4e-3, "length": 0.04},
           "midspan_beam": {"l0": 4e-3, "span": 0.04}, "elastica_cantilever": {"l0": 4e-3, "length": 0.04},
           "bar": {"l0": 2.5e-3}, "shear": {"l0": 4e-3}, "beam": {"l0": 4e-3, "length": 0.04},
+          "bimaterial_bar": {"l0": 4e-3, "ratio": 100.0},
           "file": {"l0": 4e-3, "content": tomllib.loads(
               (pathlib.Path(__file__).resolve().parents[1] / "examples" / "paper_cantilever_L004.toml").read_text())}}
 

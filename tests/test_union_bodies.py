@@ -5,7 +5,8 @@ elements of the union (their volume is the body's, none lies outside it) and dro
 element uses; a union of two overlapping boxes that together form one box gives the same HMPS
 and FEM answers as the box itself (same particles, same mesh: a check that fails if the union
 drops, duplicates or misnumbers material); a box scene's default path is unchanged; a body of
-several materials is refused by the FEM with an InputError naming the body.
+several materials gives both solvers a material per box (the FEM one per element, see
+tests/test_fem_materials.py for its answers).
 """
 import itertools
 
@@ -98,13 +99,14 @@ def test_box_body_takes_the_default_path_bit_identically():
     assert run_fem.solve(a, H, ELEMENT)[0] == run_fem.solve(b, H, ELEMENT)[0]
 
 
-def test_fem_refuses_a_body_of_several_materials():
+def test_a_body_of_several_materials_takes_a_material_per_box_on_both_solvers():
     soft = Material(E=70e9, nu=0.33, rho=2700.0)
     body = Body((Box((0, 0, 0.02), (0.06, 0.02, 0.03), soft), Box((0, 0.005, 0), (0.06, 0.015, 0.02))), (), STEEL)
     sc = cantilever(body, body.size)
-    with pytest.raises(InputError, match="several materials") as e:
-        run_fem.build_model(sc, H, ELEMENT)
-    assert e.value.parameter == "body"
+    fem_model = run_fem.build_model(sc, H, ELEMENT)  # the elements take the material of their box
+    top = fem_model.mesh.p[:, fem_model.mesh.t].mean(axis=1)[2] > 0.02
+    assert fem_model.multi_material and top.any() and not top.all()
+    assert np.all(fem_model.mu_e[top] == soft.mu) and np.all(fem_model.mu_e[~top] == STEEL.mu)
     model = run_hmps.build_model(sc)  # the particles take a material per box
     assert len(model.materials) == 2
 

@@ -6,7 +6,7 @@ over the elements of the read-out region.  A scene's ``fem_supports`` (if any) a
 added: they remove rigid-body modes that a dynamic particle run never excites, and are
 exact by symmetry (see the scene's docstring).  Linear scenes use the linear solver,
 nonlinear scenes the SVK Newton solver.  A scene on a union of boxes (``scene.body``) is
-meshed by :func:`fem_reference.mesh.body_mesh` (one material only).  :func:`reference` is the one mesh-converged
+meshed by :func:`fem_reference.mesh.body_mesh` (a material per box).  :func:`reference` is the one mesh-converged
 (Richardson) FEM answer of a scene.
 """
 import time

@@ -36,6 +36,7 @@ STUDIES = {
     "stability_incompressible": "studies.stability.incompressible",
     "stability_extreme": "studies.stability.extreme",
     "stability_viscosity": "studies.stability.viscosity",
+    "stability_contrast": "studies.stability.contrast",
 }
 
 

@@ -6,11 +6,12 @@
 
 :data:`SCENES` names the scene factories, so case parameters stay plain data.
 """
-from .continuum import bar, beam, elastica_cantilever, midspan_beam, shear
+from .continuum import bar, beam, bimaterial_bar, elastica_cantilever, midspan_beam, shear
 from .files import scene_from_content
 from .paper import axial_bar, cantilever, shear_block
 
 SCENES = {"axial_bar": axial_bar, "shear_block": shear_block, "cantilever": cantilever,
           "midspan_beam": midspan_beam, "elastica_cantilever": elastica_cantilever,
-          "bar": bar, "shear": shear, "beam": beam, "file": scene_from_content}
+          "bar": bar, "shear": shear, "beam": beam,
+          "bimaterial_bar": bimaterial_bar, "file": scene_from_content}
 """Scene factories by name (case parameters refer to scenes by these names)."""

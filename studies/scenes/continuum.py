@@ -52,6 +52,9 @@ LOAD_SLAB = 8e-3
 
 BEAM_SUPPORTS = ("fixed-fixed", "pin-pin", "pin-roller")
 
+INTERFACE_SLAB = 4e-3
+"""Thickness [m] of the slabs read on each side of the bimaterial bar's interface (one layer at 4 mm)."""
+
 
 def bar(l0: float = 1.25e-3, length: float = 0.04, width: float = 0.01, force: float = 5000.0,
         material: Material = STEEL) -> Scene:
@@ -131,6 +134,49 @@ def beam(l0: float = 1e-3, length: float = 0.16, depth: float = 0.02, force: flo
         theory={"tip": eb, "tip_timoshenko": eb + force * arm / (5 / 6 * material.mu * A)},
         claim="tip deflection of a clamped beam under an end load (one continuum problem)",
         monitor="tip", nonlinear=nonlinear)
+
+
+def bimaterial_bar(l0: float = 4e-3, ratio: float = 10.0, stiff_length: float = 0.02, soft_length: float = 0.02,
+                   depth: float = 0.012, force: float = 1.0, material: Material = STEEL) -> Scene:
+    """A cantilever of two materials in series: a stiff part of ``material`` (steel) next to the
+    clamp, a soft part of Young's modulus ``E / ratio`` (same nu and rho) beyond the interface,
+    the force P in -z spread over the soft part's end slab (4 mm).
+
+    Body (:class:`continuum.body.Body`, a material per box): the held block 20 mm thick
+    (:data:`CLAMP`, >= 2 re at 4 mm) and the stiff part are one steel box, the soft part a box of
+    its own, so the interface at ``x_i = CLAMP + stiff_length`` is a plane of whole cells at
+    every spacing 4 mm / 2^k (as are the section, 12 mm: 3, 6, 12 particles).  Read-outs
+    (``scale=-1``: deflections positive): ``tip`` = -mean u_z over the end slab; ``stiff_side``
+    / ``soft_side`` = -mean u_z over the slab :data:`INTERFACE_SLAB` thick just before / after
+    the interface.  Theory (Euler–Bernoulli, orientation only: the parts are stubby):
+    the tip deflection of the two segments in series under the load at the slab's centre.
+    The default P = 1 N keeps the softest part (E/1000) at strains ~1e-3, where HMPS (SVK)
+    and the linear FEM differ by O(strain^2) relative.
+    """
+    from continuum.body import Body, Box
+
+    if not (isinstance(ratio, (int, float)) and ratio >= 1.0):
+        raise InputError("ratio", f"the stiffness ratio E_stiff / E_soft must be a number >= 1, got {ratio!r}")
+    soft = Material(E=material.E / ratio, nu=material.nu, rho=material.rho)
+    c, t, ti = CLAMP, END_SLAB, INTERFACE_SLAB
+    xi = c + stiff_length
+    total = xi + soft_length
+    body = Body((Box((0.0, 0.0, 0.0), (xi, depth, depth)),
+                 Box((xi, 0.0, 0.0), (total, depth, depth), soft if ratio != 1.0 else None)), (), material)
+    end = slab(0, total - t, total)
+    I = depth ** 4 / 12
+    a, b = stiff_length, soft_length - t / 2  # arm of the load: b beyond the interface, a + b from the clamp
+    # cantilever in series: the soft part's own bending plus the stiff part's end deflection and rotation
+    eb = force * b ** 3 / (3 * soft.E * I) + force * (a ** 3 / 3 + a ** 2 * b / 2 + (a ** 2 * b / 2 + a * b ** 2)) / (
+        material.E * I)
+    return Scene(
+        name="bimaterial_bar", size=(total, depth, depth), l0=l0, material=material, body=body,
+        supports=(Support(slab(0, 0.0, c), "xyz"),), loads=(Load(end, (0.0, 0.0, -force)),),
+        readouts={"tip": Readout(end, "z", scale=-1.0), "stiff_side": Readout(slab(0, xi - ti, xi), "z", scale=-1.0),
+                  "soft_side": Readout(slab(0, xi, xi + ti), "z", scale=-1.0)},
+        theory={"tip": eb},
+        claim="deflection of a two-material cantilever across a stiffness contrast (one continuum problem)",
+        monitor="tip")
 
 
 def elastica_cantilever(l0: float = 4e-3, length: float = 0.16, depth: float = 0.02, alpha: float = 2.0,
