@@ -188,6 +188,14 @@ ORDER_COLUMNS = {"solver": "solver", "discretisation": "element / weight", "solv
                  "solver_change": "solver change (rel)"}
 
 
+def _slope_guides(ax, h, slopes):
+    """Reference lines ``y0 (h / h_max)^p`` over the range of ``h``, one per ``(p, y0)``, labelled."""
+    hs = np.array([h.min(), h.max()])
+    for p, y0 in slopes:
+        ax.loglog(hs, y0 * (hs / hs.max()) ** p, color="0.5", lw=0.8)
+        ax.text(hs.min(), y0 * (hs.min() / hs.max()) ** p, f"slope {p}", fontsize=8, color="0.4", va="top")
+
+
 def plot(rows: pd.DataFrame):
     fig, (a, b) = plt.subplots(1, 2, figsize=(13, 7))
     styles = {"linear": "-", "svk": "--"}
@@ -199,10 +207,7 @@ def plot(rows: pd.DataFrame):
         a.loglog(g.h, g.u_l2, mk + ls, color=colours[el], ms=5, label=f"{el} {kind} strain {strain:g}: u")
         if kind == "linear":
             a.loglog(g.h, g.H_l2, mk + ls, color=colours[el], ms=4, mfc="none", alpha=0.7, label=f"{el} linear: F")
-    hs = np.array([fem.h.min(), fem.h.max()])
-    for p, y0 in ((2, 2e-2), (3, 3e-3)):
-        a.loglog(hs, y0 * (hs / hs.max()) ** p, color="0.5", lw=0.8)
-        a.text(hs.min(), y0 * (hs.min() / hs.max()) ** p, f"slope {p}", fontsize=8, color="0.4", va="top")
+    _slope_guides(a, fem.h, ((2, 2e-2), (3, 3e-3)))
     a.set(xlabel="element edge h [m]", ylabel="relative error (u: L2; F: L2)",
           title="FEM: manufactured SVK solution on the 1.2 x 1.0 x 0.8 m box")
     a.legend(fontsize=7, ncol=2, loc="upper center", bbox_to_anchor=(0.5, -0.13))
@@ -216,10 +221,7 @@ def plot(rows: pd.DataFrame):
         b.loglog(g.h, g.u_l2, mk + (":" if strain > 0.01 else ls), color=col, ms=5, label=lab + ": u")
         if strain < 0.01:
             b.loglog(g.h, g.H_l2, mk + ls, color=col, ms=4, mfc="none", alpha=0.6, label=lab + ": F")
-    hs = np.array([hm.h.min(), hm.h.max()])
-    for p, y0 in ((1, 2.5e-2), (2, 1.5e-3)):
-        b.loglog(hs, y0 * (hs / hs.max()) ** p, color="0.5", lw=0.8)
-        b.text(hs.min(), y0 * (hs.min() / hs.max()) ** p, f"slope {p}", fontsize=8, color="0.4", va="top")
+    _slope_guides(b, hm.h, ((1, 2.5e-2), (2, 1.5e-3)))
     b.set(xlabel="particle spacing l0 [m]", ylabel="relative error over the free particles (RMS)",
           title="HMPS (re = 2.1 l0), exact displacement on the boundary shell")
     b.legend(fontsize=7, ncol=2, loc="upper center", bbox_to_anchor=(0.5, -0.13))
