@@ -15,7 +15,7 @@ from continuum.scene import Support
 from hmps import ParticleModel, slab
 from hmps.dynamics.limit import cfl_time_step
 from hmps.kernels import passes, step, twopass
-from hmps.kernels.layout import build_layout
+from hmps.setup.layout import build_layout
 from hmps.kernels.types import Monitor
 
 L0 = 1e-3

@@ -28,7 +28,8 @@ from continuum.scene import Load, Support, finite_vector
 
 from ..kernels.constraints import project
 from ..kernels.evaluate import internal_force
-from ..kernels.layout import Layout, build_layout
+from ..kernels.layout import Layout
+from .layout import build_layout
 from ..kernels.types import NO_CONSTRAINTS, Geometry, Loads, Physics
 from . import neighbors, weights
 from .lattice import Lattice, body_lattice, select
@@ -97,8 +98,7 @@ class ParticleModel:
         material = materials[0] if len(materials) == 1 else body.material
         re = re_factor * l0
         ptr, nbr = neighbors.neighbour_lists(X, re)
-        rows = np.repeat(np.arange(len(X)), np.diff(ptr))
-        w = weights.weight(np.linalg.norm(X[nbr] - X[rows], axis=1), re, weight)
+        w = neighbors.bond_weights(X, ptr, nbr, re, weight)
         A = neighbors.shape_matrices(X, ptr, nbr, w)
         Ainv = neighbors.checked_inverse(A, re_factor)
         n0, lam_L = neighbors.interior_constants(l0, re, weight)

@@ -9,6 +9,8 @@
 * MPS Laplacian constants of eq. (12), ``n0 = sum_j w_ij`` and
   ``lambda_L = sum_j |r0_ij|^2 w_ij / n0``, taken for a full interior neighbourhood.
 """
+import itertools
+
 import numpy as np
 from scipy.spatial import cKDTree
 
@@ -22,27 +24,64 @@ from .weights import weight
 # bodies and still refuses a near-degenerate fit.
 MAX_SHAPE_CONDITION = 1e3
 
+CHUNK = 1 << 16
+"""Particles per chunk of the set-up's bond arithmetic: ~0.3 GB of transients at 32 neighbours
+(~5 KB a particle), a fixed cost instead of one that grows with the model (the 4.1M-particle
+cantilever's bonds at once would need ~20 GB)."""
 
-def neighbour_lists(X: np.ndarray, re: float):
-    """CSR neighbour lists of all pairs with ``0 < |X_j - X_i| < re``: (ptr int64, nbr int32)."""
+
+def _chunks(n, chunk):
+    """``(a, b)`` ranges of ``chunk`` consecutive particles covering ``[0, n)``."""
+    for a in range(0, n, chunk):
+        yield a, min(n, a + chunk)
+
+
+def neighbour_lists(X: np.ndarray, re: float, chunk: int = CHUNK):
+    """CSR neighbour lists of all pairs with ``0 < |X_j - X_i| < re``: (ptr int64, nbr int32),
+    each row sorted by neighbour index.  Queried ``chunk`` particles at a time, so the
+    transient memory is that of one chunk's rows, not of all pairs."""
     n = len(X)
-    pairs = cKDTree(X).query_pairs(re * (1.0 - 1e-12), output_type="ndarray")
-    rows = np.concatenate([pairs[:, 0], pairs[:, 1]])
-    cols = np.concatenate([pairs[:, 1], pairs[:, 0]])
-    order = np.lexsort((cols, rows))
-    rows, cols = rows[order], cols[order]
+    tree = cKDTree(X)
+    r = re * (1.0 - 1e-12)
+    counts = np.zeros(n, dtype=np.int64)
+    parts = []
+    for a, b in _chunks(n, chunk):
+        rows = tree.query_ball_point(X[a:b], r, return_sorted=True)
+        cnt = np.fromiter(map(len, rows), np.int64, b - a)
+        flat = np.fromiter(itertools.chain.from_iterable(rows), np.int64, int(cnt.sum()))
+        own = flat == np.repeat(np.arange(a, b), cnt)  # the particle itself (distance 0)
+        counts[a:b] = cnt - 1
+        parts.append(flat[~own].astype(np.int32))
     ptr = np.zeros(n + 1, dtype=np.int64)
-    np.cumsum(np.bincount(rows, minlength=n), out=ptr[1:])
-    return ptr, cols.astype(np.int32)
+    np.cumsum(counts, out=ptr[1:])
+    nbr = np.concatenate(parts) if parts else np.zeros(0, np.int32)
+    return ptr, nbr
 
 
-def shape_matrices(X, ptr, nbr, w):
-    """Shape matrices ``A_i`` (eq. 6), shape (n, 3, 3)."""
-    rows = np.repeat(np.arange(len(X)), np.diff(ptr))
-    r0 = X[nbr] - X[rows]
-    outer = w[:, None, None] * r0[:, :, None] * r0[:, None, :]
+def _bond_vectors(X, ptr, nbr, a, b):
+    """``(local rows, r0)`` of the bonds of particles ``a .. b-1`` (rows counted from a)."""
+    k0, k1 = ptr[a], ptr[b]
+    rows = np.repeat(np.arange(b - a), np.diff(ptr[a:b + 1]))
+    return rows, X[nbr[k0:k1]] - X[a + rows]
+
+
+def bond_weights(X, ptr, nbr, re: float, kind: str = "eq4", chunk: int = CHUNK) -> np.ndarray:
+    """Weight of every bond (CSR order), eq. (4) or the kind named, ``chunk`` particles at a time."""
+    w = np.empty(len(nbr))
+    for a, b in _chunks(len(X), chunk):
+        _, r0 = _bond_vectors(X, ptr, nbr, a, b)
+        w[ptr[a]:ptr[b]] = weight(np.linalg.norm(r0, axis=1), re, kind)
+    return w
+
+
+def shape_matrices(X, ptr, nbr, w, chunk: int = CHUNK):
+    """Shape matrices ``A_i`` (eq. 6), shape (n, 3, 3); each row's bonds summed in CSR order,
+    ``chunk`` particles at a time."""
     A = np.zeros((len(X), 3, 3))
-    np.add.at(A, rows, outer)
+    for a, b in _chunks(len(X), chunk):
+        rows, r0 = _bond_vectors(X, ptr, nbr, a, b)
+        wr0 = w[ptr[a]:ptr[b], None] * r0
+        np.add.at(A[a:b], rows, wr0[:, :, None] * r0[:, None, :])
     return A
 
 
