@@ -17,7 +17,8 @@ to 2 mm, slab Schwarz to 1e-9 below).  "Time to the tip" is the cheapest run of 
 tip is within ``TIP_TOL`` (relative) of the reference.  ``--sizes 5e-4 --methods ...`` adds runs
 at 0.5 mm to the stored report (a run replaces the stored one with the same case, l0, E_a,
 method, tolerance and threads); ``--threads 2`` runs with two threads (the 1 -> 2 speed-up);
-``--quarter`` runs the multigrid at 0.25 mm (4.1M particles) into ``static_solvers_quarter.json``;
+``--quarter`` runs the multigrid at 0.25 mm (4.1M particles), on one and on two threads, into
+``static_solvers_quarter.json``;
 ``--loadpath 4e-3,2e-3`` the fixed-fixed beam of Fig. 5 (P = 210 kN, 10 load steps).
 
 Every run is its own spawned process (its peak RSS its own) with the threads of Numba, MKL,
@@ -117,7 +118,9 @@ def run_one(spec):
     kind, code = METHODS[spec["method"]]
     hm = package(code)
     static = importlib.import_module(hm.__name__ + ".static")
-    out = dict(spec, load_before=os.getloadavg()[0], commit=BASELINE if code == "baseline" else provenance()["commit"])
+    prov = provenance()
+    out = dict(spec, load_before=os.getloadavg()[0], commit=BASELINE if code == "baseline" else prov["commit"],
+               dirty=None if code == "baseline" else prov["dirty"])
     kw = dict(preconditioner=kind, max_krylov=60000, ea=spec.get("ea", 0.0))
     try:  # compile (or load from the cache) on a tiny model first (the multigrid: with a stencil level)
         m5, t5 = CASES[spec["case"]](5e-3 if spec["case"] == "cantilever" else 4e-3, hm)
@@ -287,21 +290,30 @@ def goals(best, runs) -> dict:
     return g
 
 
-def quarter(threads, tol, out, ea=0.1):
-    """The multigrid at 0.25 mm (4.1M particles): time, iterations, peak memory."""
+def quarter(tol, out, ea=0.1):
+    """The multigrid at 0.25 mm (4.1M particles) on one and on two threads, in this run: time,
+    iterations, peak memory, the 1 -> 2 thread speed-up."""
     data = {"machine": machine(), "protocol": __doc__, "case": {"L": L, "b": B, "P": P, "re_factor": 2.1}, "runs": []}
-    r = spawn(dict(case="cantilever", l0=2.5e-4, ea=ea, method="multigrid", tol=tol, threads=threads, label="quarter"))
-    data["runs"].append(r)
-    data["goal_under_20_min_and_16_GB"] = {"met": "error" not in r and r["wall_s"] < 1200
-                                           and r["peak_rss_mib"] < 16 * 1024,
-                                           "wall_s": r.get("wall_s"), "peak_rss_mib": r.get("peak_rss_mib")}
+    for threads in (1, 2):
+        data["runs"].append(spawn(dict(case="cantilever", l0=2.5e-4, ea=ea, method="multigrid", tol=tol,
+                                       threads=threads, label="quarter")))
+    one, two = data["runs"]
+    ok = [r for r in data["runs"] if "error" not in r]
+    data["goal_under_20_min_and_16_GB"] = {
+        "met": len(ok) == 2 and all(r["model_build_s"] + r["wall_s"] < 1200 and r["peak_rss_mib"] < 16 * 1024
+                                    for r in ok),
+        "build_plus_solve_s": [r.get("model_build_s", 0) + r.get("wall_s", 0) for r in data["runs"]],
+        "peak_rss_mib": [r.get("peak_rss_mib") for r in data["runs"]]}
+    if len(ok) == 2:
+        data["speedup_1_to_2_threads"] = {"solve_wall": one["wall_s"] / two["wall_s"],
+                                          "model_build": one["model_build_s"] / two["model_build_s"]}
     write_json(out, data)
 
 
 def main(a):
     floats = lambda s: [float(x) for x in s.split(",") if x]  # noqa: E731
     if a.quarter:
-        quarter(a.threads, floats(a.tols)[0], a.out if a.out != OUT else OUT_QUARTER)
+        quarter(floats(a.tols)[0], a.out if a.out != OUT else OUT_QUARTER)
         return
     report = Report(a.out)
     run_cantilever(report, floats(a.sizes), floats(a.eas), [m for m in a.methods.split(",") if m] or None,
