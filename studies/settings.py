@@ -1,4 +1,5 @@
 """Settings the studies share (each with its origin); a study's own settings stay in its module."""
+from hmps.analysis.stabilization_convention import kondo_factor
 
 RE_FACTOR = 2.1
 """Influence radius re / l0 of the paper's cases: the paper does not state re; 2.1 l0 is its
@@ -12,3 +13,9 @@ default time step allows (stability-limited optimum, scaled with l0; studies.pap
 def paper_spacing(quick: bool) -> float:
     """The particle spacing of Tables 1 and 2: the paper's 1 mm (quick: 2 mm)."""
     return 2e-3 if quick else 1e-3
+
+KONDO_EA = kondo_factor(RE_FACTOR, "eq4", "continuum", "paired")
+"""The stabilised method's E_a / E: Kondo et al.'s (2010) recommended E_a = E converted to this
+code's convention (2.869 at re = 2.1 l0 and the eq. 4 weight; the conversion and its check:
+hmps.analysis.stabilization_convention, study verification_spectrum).  Every study that shows
+HMPS's error shows it at E_a = 0 (the paper's method) and at this value side by side."""

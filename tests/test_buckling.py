@@ -11,6 +11,8 @@
   solution, so it checks K_sigma, the linear stress and their consistency together);
 * FEM: the critical load of the slender pinned column within 1 % of the shear-corrected Euler load;
 * HMPS: the Richardson limit of its critical load over three spacings within its GCI of the FEM's;
+  at Kondo et al.'s E_a = E the error is an order of magnitude smaller and falls with l0 (the
+  claim of buckling_columns' stabilised rows);
 * a load without compression is refused naming the scene.
 """
 import numpy as np
@@ -30,6 +32,7 @@ from hmps.kernels.evaluate import displacement_gradients, free_loads, internal_f
 from studies.adapters import run_fem, run_hmps
 from studies.adapters.tasks_buckling import fem_buckling, hmps_buckling
 from studies.scenes.columns import column
+from studies.settings import KONDO_EA
 
 L0 = 1e-3
 SKEW = [np.array([[0, 0, 0], [0, 0, -1], [0, 1, 0]], float), np.array([[0, 0, 1], [0, 0, 0], [-1, 0, 0]], float),
@@ -156,6 +159,20 @@ def test_hmps_richardson_limit_within_its_gci_of_fem():
     assert 1.0 < fit.order < 2.5
     assert abs(fit.value - fem) <= fit.gci_fine * fit.value
     assert hm[0] < hm[1] < hm[2] < fem  # HMPS is softer than the continuum, and stiffens as l0 falls
+
+
+def test_hmps_stabilised_column_error_is_ten_times_smaller_and_falls():
+    """Fixed-free 0.2 m column at 4 and 3.33 mm: E_a = 0 is 20-27 % soft (the test above); at
+    E_a = E the error must be below a tenth of E_a = 0's at both spacings (the report's claim that
+    the stabilised method is the accurate one at 5-6 particles across) and must fall from 4 to
+    3.33 mm (it converges); the FEM's GCI (5e-4) is far below both errors."""
+    args = {"length": 0.2, "supports": "fixed-free"}
+    spacings = (4e-3, 20e-3 / 6)
+    fem = fem_buckling("column", args, h=0.01, refinements=(1, 2))["meshes"][-1]["factors"][0]
+    err = {ea: [abs(hmps_buckling("column", args, l0, ea=ea)["factors"][0] / fem - 1) for l0 in spacings]
+           for ea in (0.0, KONDO_EA)}
+    assert all(s < 0.1 * p for s, p in zip(err[KONDO_EA], err[0.0])), err
+    assert err[KONDO_EA][1] < err[KONDO_EA][0], err
 
 
 def test_no_compression_is_refused_naming_the_scene():

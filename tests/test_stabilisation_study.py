@@ -45,7 +45,7 @@ def test_stabilisation_stiffens_monotonically_and_keeps_convergence_to_the_fem()
             slack = ref["gci"] + 1e-6
             assert lo * (1 - slack) <= ref["value"] <= hi * (1 + slack), (ea, coarse, fine, ref["value"])
         assert abs(fine - ref["value"]) < abs(coarse - ref["value"]), (ea, coarse, fine)
-    assert study.KONDO == pytest.approx(2.869, abs=1e-3)
+    assert study.KONDO_EA == pytest.approx(2.869, abs=1e-3)
 
 
 def test_kondo_stabilisation_over_stiffens_the_torsion_bar():
@@ -53,8 +53,8 @@ def test_kondo_stabilisation_over_stiffens_the_torsion_bar():
     scene = SCENES[s.scene](**s.args)
     ref = run_fem.reference(scene, s.fem_h)["twist"]
     ratio = {(l0, ea): run_hmps.solve(scene, l0, "nk", ea=ea, tol_res=1e-8)[0]["twist"] / ref["value"]
-             for l0 in s.full[:2] for ea in (0.0, study.KONDO)}
+             for l0 in s.full[:2] for ea in (0.0, study.KONDO_EA)}
     coarse, fine = s.full[:2]
     for l0 in (coarse, fine):
-        assert ratio[l0, 0.0] > 1 + ref["gci"] and ratio[l0, study.KONDO] < 1 - ref["gci"], ratio
-    assert abs(ratio[fine, study.KONDO] - 1) < abs(ratio[coarse, study.KONDO] - 1), ratio
+        assert ratio[l0, 0.0] > 1 + ref["gci"] and ratio[l0, study.KONDO_EA] < 1 - ref["gci"], ratio
+    assert abs(ratio[fine, study.KONDO_EA] - 1) < abs(ratio[coarse, study.KONDO_EA] - 1), ratio

@@ -27,7 +27,6 @@ import pandas as pd
 
 from continuum.convergence import richardson
 from continuum.errors import InputError, NotConvergedError
-from hmps.analysis.stabilization_convention import kondo_factor
 
 from ..adapters.tasks_buckling import FEM_ELEMENT, fem_scene_buckling, hmps_scene_buckling
 from ..harness.cases import Case
@@ -36,16 +35,13 @@ from ..harness.records import select
 from ..harness.regression import FEM_RTOL, HMPS_RTOL, ORDER_ATOL, absolute, rel
 from ..harness.report import save_figure, write_table
 from ..scenes import frames
-from ..settings import RE_FACTOR
+from ..settings import KONDO_EA, RE_FACTOR
 
 STUDY = "buckling_members"
 FORCE = 1000.0  # the scenes' reference load [N] (per column for the frame): P_cr = factor x 1 kN
 FEM_H = 0.01  # 1, 2, 3 HexS2 elements through a 10 mm flange; 2, 4, 6 across a 20 mm member
 SPACINGS = (5e-3, 2.5e-3, 5e-3 / 3)  # every bound of both scenes a whole number of cells
-KONDO = kondo_factor(RE_FACTOR, "eq4", "continuum", "paired")
-"""Kondo et al.'s E_a = E in this code's units (as in the stabilisation study)."""
-
-EAS = (0.0, KONDO)
+EAS = (0.0, KONDO_EA)
 
 MEMBERS = {"h_beam_column": frames.h_beam_column, "portal_sway": frames.portal_sway}
 """The scenes by name; each is built with its default 1 kN reference load."""
@@ -201,7 +197,7 @@ def report(records, quick: bool):
                            zip(fem["member"], fem["FEM/closed form"], fem["FEM mode"])) + ".")
     note = (f"Reference load 1 kN (per column for the frame). FEM: {FEM_ELEMENT}, h = 10 mm / "
             f"{list(setting(quick)['refinements'])}, Richardson of the lowest factor. HMPS: re = {RE_FACTOR} l0, "
-            f"E_a / E = 0 and {KONDO:.4g} (Kondo et al.'s E_a = E), ARPACK on the double-precision PARDISO factor "
+            f"E_a / E = 0 and {KONDO_EA:.4g} (Kondo et al.'s E_a = E), ARPACK on the double-precision PARDISO factor "
             "of K0. Times: one eigen-solve on one thread of the 2-core machine.")
     return [write_table(rows, STUDY, reading, quick, note),
             write_table(summary, f"{STUDY}_summary", reading, quick, note),

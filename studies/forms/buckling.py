@@ -19,13 +19,12 @@ import pandas as pd
 from continuum.convergence import richardson
 from continuum.errors import InputError, NotConvergedError
 from continuum.voxels import unpack
-from hmps.analysis.stabilization_convention import kondo_factor
 
 from ..harness.cases import Case
 from ..harness.records import find
 from ..harness.regression import FEM_RTOL, HMPS_RTOL, ORDER_ATOL, absolute, rel
 from ..harness.report import save_figure, write_table
-from ..settings import RE_FACTOR
+from ..settings import KONDO_EA
 from ..user.compare import observed_order
 from . import mode_members as mm
 from .buckling_tasks import MODES, form_fem_buckling, form_hmps_buckling
@@ -39,9 +38,6 @@ K_MAX = {"cantilever": 2, "bridge": 2}
 eigen-solves are estimated at a 5-6 GB factor / ~9 min (cantilever) and ~9 GB / ~25 min (bridge) from
 the truss's growth from k = 2 to 4 (x28 memory, x57 time), and their FEM finds no factor within the
 strain window (they are stocky: lambda in the thousands), so there is nothing to converge to."""
-STABILISED_EA = kondo_factor(RE_FACTOR, "eq4", "continuum", "paired")
-"""Kondo et al.'s E_a = E in this code's convention (2.869 E; :mod:`hmps.analysis.stabilization_convention`),
-the stabilised variant every study reports beside E_a = 0."""
 MAC_ATOL = 1e-3
 """Regression tolerance of a MAC: ARPACK's eigenvalue tolerance 1e-9 bounds the angle of a mode
 of a simple eigenvalue to ~1e-9 / gap; 1e-3 leaves room for thread-order round-off in PARDISO."""
@@ -61,7 +57,7 @@ def cases(study: str, forms: dict, quick: bool) -> list:
     p, out = plan(quick), []
     for name, f in forms.items():
         out += [Case(study, form_hmps_buckling, dict(form=f, k=k, ea=0.0, modes=MODES)) for k in form_ks(name, p)]
-        out += [Case(study, form_hmps_buckling, dict(form=f, k=k, ea=STABILISED_EA, modes=MODES))
+        out += [Case(study, form_hmps_buckling, dict(form=f, k=k, ea=KONDO_EA, modes=MODES))
                 for k in p["stabilised_k"]]
         out.append(Case(study, form_fem_buckling, dict(form=f, refinements=list(p["refinements"]), modes=MODES)))
     return out
@@ -140,7 +136,7 @@ def _form_rows(records, name: str, f: dict, p: dict) -> list:
     if ref is not None and ref["kind"] == "Richardson":
         rows.append({"form": name, "solver": "FEM", "k or mesh": "Richardson", "particles or dofs": math.nan,
                      **dict(zip(("λ1", "λ2", "λ3"), ref["lams"])), "λ1 GCI": ref["gci"], "FEM order": ref["order"]})
-    for ea, ks in ((0.0, form_ks(name, p)), (STABILISED_EA, p["stabilised_k"])):
+    for ea, ks in ((0.0, form_ks(name, p)), (KONDO_EA, p["stabilised_k"])):
         hm = [find(records, form_hmps_buckling, form=f, k=k, ea=ea) for k in ks]
         lam1 = [r["result"]["factors"][0] if r["result"]["factors"] else math.nan for r in hm]
         for j, (k, r) in enumerate(zip(ks, hm)):

@@ -88,10 +88,13 @@ def check(value, baseline: dict) -> bool:
     return abs(value - baseline["value"]) <= baseline["rtol"] * abs(baseline["value"])
 
 
+NEW = "new quantity (not in the baseline)"
+
+
 def compare(study: str, got: dict, baselines: dict) -> list:
     """Problems of one study's quantities against its baseline (empty: it matches)."""
     base = baselines[study]["quantities"]
-    out = [f"{k}: new quantity (not in the baseline)" for k in got if k not in base]
+    out = [f"{k}: {NEW}" for k in got if k not in base]
     out += [f"{k}: missing (in the baseline)" for k in base if k not in got]
     for k in base:
         if k in got and not check(got[k]["value"], base[k]):
@@ -141,7 +144,10 @@ def check_cache(studies, any_version: bool = False) -> int:
                   f"{' ...' if len(stale) > 5 else ''}")
         problems = compare(s, registry.module(s).regression(records), baselines)
         n = len(baselines[s]["quantities"])
-        print(f"{s}: {'ok' if not problems else 'MOVED'} ({n - len(problems)} of {n} quantities within tolerance)")
+        moved = [p for p in problems if not p.endswith(NEW)]
+        verdict = "MOVED" if moved else "NEW QUANTITIES" if problems else "ok"
+        print(f"{s}: {verdict} ({n - len(moved)} of {n} baseline quantities within tolerance"
+              f"{f', {len(problems) - len(moved)} new' if len(problems) > len(moved) else ''})")
         for p in problems:
             print(f"    {p}")
         bad += bool(problems)

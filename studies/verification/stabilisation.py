@@ -19,17 +19,13 @@ import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
 
-from hmps.analysis.stabilization_convention import kondo_factor
-
 from ..adapters.tasks import fem_case, hmps_static
 from ..harness.cases import Case
-from ..settings import RE_FACTOR
+from ..settings import KONDO_EA, RE_FACTOR
 from . import continuum_convergence as cc
 
 STUDY = "verification_stabilisation"
-KONDO = kondo_factor(RE_FACTOR, "eq4", "continuum", "paired")
-"""E_a / E of Kondo et al.'s recommended E_a = E, in this code's convention (2.869)."""
-EAS = (0.0, 0.01, 0.1, KONDO)
+EAS = (0.0, 0.01, 0.1, KONDO_EA)
 SCENES_RUN = ("bar", "shear guided", "shear free", "beam L=0.04", "beam L=0.08", "beam L=0.16", "torsion", "plate")
 QUICK = {"bar": 2, "beam L=0.04": 2}
 """Quick set: the sequences and how many of their coarsest spacings."""
@@ -88,8 +84,8 @@ def plot(summary: pd.DataFrame):
         a.loglog(x, (g["finest HMPS/FEM"] - 1).abs(), m, label=name)
         b.loglog(x, g["HMPS wall, all spacings [s]"], m, label=name)
     for ax in (a, b):
-        ax.axvline(KONDO, color="0.5", ls=":", lw=1)
-        ax.text(KONDO, ax.get_ylim()[0], " Kondo et al.", fontsize=8, color="0.4", va="bottom")
+        ax.axvline(KONDO_EA, color="0.5", ls=":", lw=1)
+        ax.text(KONDO_EA, ax.get_ylim()[0], " Kondo et al.", fontsize=8, color="0.4", va="bottom")
         ax.set_xticks([x0, 0.01, 0.1, 1.0])
         ax.set_xticklabels(["0", "0.01", "0.1", "1"])
         ax.set_xlabel("E_a / E (this code's convention)")
@@ -110,8 +106,8 @@ def report(records, quick: bool):
         cost_ = ", ".join(f"{v:.1f}" for v in g["HMPS wall, all spacings [s]"])
         parts.append(f"{name}: HMPS/FEM {err} at l0 = {g['spacings [mm]'].iloc[0].split()[-1]} mm "
                      f"(orders {order}; wall {cost_} s)")
-    reading = (f"At E_a / E = 0, 0.01, 0.1 and {KONDO:.3g} (Kondo et al.'s E_a = E): " + "; ".join(parts) + ".")
-    note = (f"E_a / E in this code's convention; Kondo et al.'s E_a = E is {KONDO:.4g} E here (re = {RE_FACTOR} l0, "
+    reading = (f"At E_a / E = 0, 0.01, 0.1 and {KONDO_EA:.3g} (Kondo et al.'s E_a = E): " + "; ".join(parts) + ".")
+    note = (f"E_a / E in this code's convention; Kondo et al.'s E_a = E is {KONDO_EA:.4g} E here (re = {RE_FACTOR} l0, "
             "eq. 4 weight; verification_spectrum). HMPS: Newton–Krylov, residual 1e-6, the 'auto' preconditioner. "
             "FEM: continuum_convergence's reference of each scene. Observed order, Richardson limit and GCI of the "
             "finest answer over the spacings shown (three coarsest of each continuum_convergence sequence). Wall: the "
