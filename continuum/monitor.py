@@ -14,6 +14,11 @@ At every converged state of a path (load steps or arc-length steps) the monitor 
   branch lands a secant many times longer or pointing elsewhere (:data:`JUMP_RATIO`,
   :data:`JUMP_COSINE`).
 
+The lowest eigenvalue itself comes from :func:`lowest_eigenvalue`: shift-invert about 0 returns the
+eigenvalue NEAREST zero, which past a critical point need not be the lowest (a negative eigenvalue
+that grows beyond the next positive one); the inertia of the factors (the count of negative pivots of
+``K - sigma M``) says which it is, and a shift below the spectrum finds the lowest where it is not.
+
 A load-controlled path that reaches ``mu_min < -MU_TOL`` (past a critical point: the state is
 unstable, :data:`MU_TOL`) or jumps is *flagged* (``events``); with ``on_event="raise"`` the
 run stops with :class:`~continuum.errors.NotConvergedError` carrying the path so far, so a
@@ -46,6 +51,46 @@ MU_TOL = 1e-3
 column's buckling plane about its axis, measured |mu| ~ 1e-7 (HMPS, LOBPCG) to 5e-4 (FEM, imperfect
 mesh)); only a state with mu_min < -MU_TOL counts as unstable.  The eigen-solves resolve mu to
 ~1e-6 (LOBPCG's residual acceptance 1e-3, the eigenvalue error its square)."""
+
+
+MAX_SHIFTS = 30
+"""Shifts tried below zero by :func:`lowest_eigenvalue`, each twice as far as the last: from twice the
+radius of the eigenvalues nearest zero, 30 doublings reach 1e9 times it (a spectrum wider than that on
+the negative side is no load path's tangent)."""
+
+
+def lowest_eigenvalue(nearest, negatives):
+    """``(nu, phi, info)``: the lowest eigenvalue of a symmetric pencil ``K phi = nu M phi`` (M SPD) and
+    its vector, from the solver's
+
+    * ``nearest(sigma, k) -> (w, X)``: the k eigenvalues nearest ``sigma`` and their vectors (shift-invert
+      about sigma on a factor of ``K - sigma M``);
+    * ``negatives(sigma) -> int``: the count of eigenvalues below sigma (the negative pivots of the
+      factor of ``K - sigma M``, Sylvester's law of inertia); a count on a larger space (an upper bound)
+      is allowed, but 0 must mean none.
+
+    With c eigenvalues below 0: c = 0, the nearest is the lowest (one shift-invert solve, no extra
+    factor); else the c + 1 nearest zero, and if c of them are negative they are all the negative ones
+    and the lowest is their minimum; else the missing ones lie below ``-r`` (r the radius of those
+    found), and shifts ``sigma = -2 r, -4 r, ...`` are factorized until one has no negative pivot,
+    about which the nearest eigenvalue is the lowest.  ``info``: ``negative`` (c), ``shifts`` (the shifts
+    factorized)."""
+    c = int(negatives(0.0))
+    info = {"negative": c, "shifts": []}
+    w, X = nearest(0.0, c + 1)
+    w = np.asarray(w, dtype=float)
+    if c == 0 or np.count_nonzero(w < 0.0) >= c:
+        i = int(np.argmin(w))
+        return float(w[i]), X[:, i], info
+    sigma = -2.0 * float(np.max(np.abs(w)))
+    for _ in range(MAX_SHIFTS):
+        info["shifts"].append(sigma)
+        if int(negatives(sigma)) == 0:
+            w, X = nearest(sigma, 1)
+            return float(w[0]), X[:, 0], info
+        sigma *= 2.0
+    raise NotConvergedError(f"no shift down to {sigma / 2:.3g} is below the tangent's spectrum "
+                            f"({c} negative eigenvalues at 0)", stats=info)
 
 
 class PathMonitor:

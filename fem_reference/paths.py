@@ -6,11 +6,10 @@
   reduced tangent per state (Cholesky while definite, Bunch-Kaufman past a critical point, whose
   inertia counts the negative eigenvalues; free rigid motions as a gauge,
   :class:`fem_reference.buckling.GaugeFactor`).
-* :class:`FemStability`: the tangent's eigenvalue nearest zero in the mass metric relative to the
-  unloaded state's (ARPACK shift-invert about 0 on the same factor), for a
-  :class:`continuum.monitor.PathMonitor` (the lowest one while at most one is negative, which is
-  what a path through a limit point or a stable bifurcation has; the inertia of the factor gives
-  the count of negative eigenvalues).
+* :class:`FemStability`: the tangent's lowest eigenvalue in the mass metric relative to the
+  unloaded state's, for a :class:`continuum.monitor.PathMonitor` (ARPACK shift-invert about 0 on
+  the same factor, whose inertia counts the negative eigenvalues; below the spectrum where the
+  eigenvalues nearest 0 are not all the negative ones: :func:`continuum.monitor.lowest_eigenvalue`).
 * :func:`run_path`: a monitored load-controlled or arc-length path
   (:func:`continuum.continuation.load_control`, :func:`~continuum.continuation.arc_length`).
 """
@@ -21,7 +20,7 @@ from scipy.sparse.linalg import ArpackNoConvergence, LinearOperator, eigsh
 
 from continuum.continuation import PathProblem, arc_length, load_control
 from continuum.errors import InputError, NotConvergedError
-from continuum.monitor import PathMonitor
+from continuum.monitor import PathMonitor, lowest_eigenvalue
 from linear_algebra.threads import solver_threads
 
 from .buckling import GaugeFactor, _order, free_motions, reduced_pair
@@ -86,7 +85,10 @@ class FemStability:
     """``lowest(x, X0) -> (mu_min, X)`` of a :class:`FemPath`'s state (reduced unknowns): ``nu_min(x) /
     nu_min(0)``, nu the eigenvalues of ``K_T phi = nu M phi`` with the consistent mass M (the lowest
     natural frequency squared of the prestressed state over the unloaded one's; see
-    :mod:`hmps.analysis.tangent_monitor` for why not the initial stiffness)."""
+    :mod:`hmps.analysis.tangent_monitor` for why not the initial stiffness), by
+    :func:`continuum.monitor.lowest_eigenvalue` on the path's factor (its inertia: ``negative``) and,
+    where the eigenvalues nearest 0 are not all the negative ones, on factors of ``K_T - sigma M``
+    below the spectrum (``shifts``: how many per state)."""
 
     def __init__(self, path: FemPath, seed: int = 0):
         from .modal import mass_matrix
@@ -94,26 +96,48 @@ class FemStability:
         self.M, _, _ = reduced_pair(path.model, mass_matrix(path.model), None)
         self.seed = seed
         self.nu0 = None
+        self._shifted = None  # the GaugeFactor of K_T - sigma M, made at the first shift
         self.negative = []  # negative eigenvalues of the tangent at every monitored state (inertia)
+        self.shifts = []
 
     def _nu(self, x, X0):
         fac, K = self.path.factor_at(x)
         n = K.shape[0]
         v0 = fac(np.random.default_rng(self.seed).standard_normal(n)) if X0 is None else X0[:, 0]
-        try:
-            w, X = eigsh(K, k=1, M=self.M, sigma=0.0, which="LM", v0=v0,
-                         OPinv=LinearOperator((n, n), matvec=fac, dtype=float), tol=1e-8)
-        except ArpackNoConvergence as e:
-            raise NotConvergedError("ARPACK: the tangent's lowest eigenvalue did not converge",
-                                    stats={"converged": len(e.eigenvalues)}) from e
-        return float(w[0]), X, fac
+        factors = {0.0: fac}
+
+        def negatives(sigma):
+            if sigma == 0.0:
+                return fac.negative
+            A = (K - sigma * self.M).tocsr()
+            if self._shifted is None:
+                self._shifted = GaugeFactor(A, self.path.Q, self.path.order, definite=False)
+            else:
+                self._shifted.refactor(A)
+            factors[sigma] = self._shifted
+            return self._shifted.negative
+
+        def nearest(sigma, k):
+            try:
+                return eigsh(K, k=k, M=self.M, sigma=sigma, which="LM", v0=v0, tol=1e-8,
+                             OPinv=LinearOperator((n, n), matvec=factors[sigma], dtype=float))
+            except ArpackNoConvergence as e:
+                raise NotConvergedError(f"ARPACK: the tangent's eigenvalues nearest {sigma:.3g} did not converge",
+                                        stats={"converged": len(e.eigenvalues)}) from e
+        return lowest_eigenvalue(nearest, negatives)
 
     def lowest(self, x, X0=None):
         if self.nu0 is None:
             self.nu0 = self._nu(np.zeros_like(x), None)[0]
-        nu, X, fac = self._nu(x, X0)
-        self.negative.append(fac.negative)
-        return nu / self.nu0, np.column_stack([X[:, 0], X[:, 0]])
+        nu, phi, info = self._nu(x, X0)
+        self.negative.append(info["negative"])
+        self.shifts.append(len(info["shifts"]))
+        return nu / self.nu0, np.column_stack([phi, phi])
+
+    def release(self):
+        if self._shifted is not None:
+            self._shifted.release()
+            self._shifted = None
 
 
 def run_path(model: FemModel, control: str, load_factors=None, ds=None, stop=None, max_steps: int = 200,
@@ -140,6 +164,7 @@ def run_path(model: FemModel, control: str, load_factors=None, ds=None, stop=Non
                                   on_step=on_step, **options)
         finally:
             fp.release()
+            st.release()
     out = mon.record()
     out["negative_eigenvalues"] = list(st.negative)
-    return path, out, {"factorizations": fp.factorizations, **path.stats()}
+    return path, out, {"factorizations": fp.factorizations, "monitor_shifts": list(st.shifts), **path.stats()}

@@ -158,11 +158,12 @@ def run_path(model, control: str, load_factors=None, ds=None, stop=None, max_ste
     (from the arc length ``ds`` until ``stop(lam, x)``).  ``record(lam, x)`` after every converged
     state; ``precision`` of the tracked factor; ``threads`` of the kernels and solvers (None: the
     policy of the module docstring).  Returns (Path, stability record of
-    :class:`continuum.monitor.PathMonitor`, statistics)."""
+    :class:`continuum.monitor.PathMonitor` with the tangent's negative eigenvalue counts
+    (:class:`~.tangent_monitor.HmpsStability`), statistics)."""
     with _threads(model, threads), solver_threads():
         hp = HmpsPath(model, ea, precision=precision)
         exact = lambda u, b: hp.solve(u, b[:, None], MONITOR_ACCEPT)[:, 0]
-        st = HmpsStability(model, exact, hp.factor, ea)
+        st = HmpsStability(model, exact, hp.factor, ea, accept=MONITOR_ACCEPT)
         mon = PathMonitor(st.lowest, lambda u: hp.solve(u, hp.load[:, None])[:, 0], control, on_event, name)
 
         def on_step(lam, x):
@@ -177,7 +178,12 @@ def run_path(model, control: str, load_factors=None, ds=None, stop=None, max_ste
                                   **options)
         finally:
             hp.release()
-    stats = {"eigen_applications": list(st.applications), "factor_definite": list(st.definite), "krylov_iterations": int(sum(hp.krylov_iterations)), "tangent_solves": len(hp.krylov_iterations),
+            st.release()
+    stats = {"eigen_applications": list(st.applications), "factor_definite": list(st.definite),
+             "monitor_shifts": list(st.shifts), "krylov_iterations": int(sum(hp.krylov_iterations)),
+             "tangent_solves": len(hp.krylov_iterations),
              "factorizations": hp.factor.tracked, "kept_factor": hp.factor.kept,
              "residual_evaluations": hp.eq.evaluations, **path.stats()}
-    return path, mon.record(), stats
+    out = mon.record()
+    out["negative_eigenvalues"] = list(st.negative)
+    return path, out, stats

@@ -7,7 +7,12 @@ the exact matrix-free tangent (:class:`hmps.static.tangent.TangentOperator`), M 
 masses (per unit volume: the densities): the square of the lowest natural frequency of the
 prestressed state over the unloaded one's, 1 unloaded, ``1 - P/P_cr`` on an Euler column, 0 at a
 critical point, negative beyond.  ARPACK shift-invert about 0, ``K_T^-1`` applied by the path's
-MINRES on the factor tracked at u (a few iterations each; ~10-15 applications).  The initial
+MINRES on the factor tracked at u (a few iterations each; ~10-15 applications): where the tracked
+Cholesky passed, the eigenvalue nearest 0 is the lowest.  Where it failed (or was rejected), the
+lowest comes from :func:`continuum.monitor.lowest_eigenvalue`: the negative pivots c of an LDL^T of
+the free-DOF tangent (:class:`ShiftedFactor`, one factorization), the c + 1 eigenvalues nearest 0,
+and, unless c of them are negative, shifts below the spectrum (one factorization each, then
+shift-invert about the shift with MINRES preconditioned by its factor, definite there).  The initial
 stiffness as the metric (``K_T phi = mu K0 phi``, tried first) is not objective: a rigid rotation
 of a slender member moves the K0-relative eigenvalues by O(rotation x length / depth) (measured on
 Lee's frame: 0.21 at 4 % of its first critical load), so only its sign means something there.
@@ -19,9 +24,10 @@ Cholesky but that MINRES finds indefinite (a nearly singular tangent, met in dou
 Lee's frame's limit point) is replaced by the unloaded tangent's (:meth:`TrackingFactor.reject`).
 """
 import numpy as np
-from scipy.sparse.linalg import ArpackNoConvergence, LinearOperator, eigsh
+from scipy.sparse.linalg import ArpackNoConvergence, LinearOperator, eigsh, minres
 
 from continuum.errors import NotConvergedError
+from continuum.monitor import lowest_eigenvalue
 from linear_algebra.pardiso import PardisoError
 
 from ..static.preconditioners.direct import PardisoPreconditioner
@@ -76,40 +82,91 @@ class TrackingFactor(PardisoPreconditioner):
         return self.refused is not None and np.array_equal(self.refused, np.ravel(u))
 
 
+class ShiftedFactor(PardisoPreconditioner):
+    """The double-precision factor of ``K_T(u) - sigma M`` (Bunch-Kaufman: :meth:`at` returns its count
+    of negative pivots), the shift-invert operator of :class:`HmpsStability` below the spectrum."""
+
+    def __init__(self, model, ea, mass):
+        super().__init__(model, ea=ea, precision="double")
+        self.mass_free = mass[self.chol.free]
+
+    def at(self, u, sigma: float) -> int:
+        self.chol.factorize(u, diagonal=-sigma * self.mass_free, indefinite=True)
+        self._border()
+        return self.chol.negative
+
+
 class HmpsStability:
     """``lowest(u, X0) -> (mu_min, X)`` of a particle model (flat 3n states) for a PathMonitor;
     ``solve(u, b)``: ``K_T(u)^-1 b`` to a tight tolerance (the path's MINRES on ``factor``, the
-    :class:`TrackingFactor` it tracks at u)."""
+    :class:`TrackingFactor` it tracks at u).  ``negative``: the count of negative eigenvalues at
+    every monitored state (0 where the tracked Cholesky passed; else the negative pivots of the
+    LDL^T of the free-DOF tangent, an upper bound of the count on the admissible space)."""
 
-    def __init__(self, model, solve, factor, ea=None, seed: int = 0, tol: float = 1e-6, budget: int = 30):
+    def __init__(self, model, solve, factor, ea=None, seed: int = 0, tol: float = 1e-6, budget: int = 30,
+                 accept: float = 1e-5):
         self.model = model
         self.ea = model.ea if ea is None else ea
         self.P = Admissible(model)
         self.mass = np.repeat(model.density, 3)
         self.solve, self.factor = solve, factor
-        self.seed, self.tol, self.budget = seed, tol, budget
+        self.seed, self.tol, self.budget, self.accept = seed, tol, budget, accept
         self.nu0 = None
-        self.applications, self.definite = [], []
+        self.shifted = None  # a ShiftedFactor, made at the first state that is not definite
+        self.applications, self.definite, self.negative, self.shifts = [], [], [], []
 
-    def _nu(self, u, X0):
-        """The lowest eigenvalue of ``K_T(u) phi = nu M phi`` and its vector (shift-invert about 0)."""
+    def _shifted_inverse(self, u, KT, sigma):
+        """``b -> (K_T(u) - sigma M)^-1 b`` on the admissible space: MINRES preconditioned by the
+        shifted factor (definite: sigma is below the spectrum), to a true relative residual ``accept``."""
+        P, n = self.P, u.size
+        A = LinearOperator((n, n), matvec=lambda x: P(KT(P(x))) - sigma * P(self.mass * P(x)), dtype=float)
+        M = LinearOperator((n, n), matvec=lambda r: P(self.shifted(P(r))), dtype=float)
+
+        def inverse(b):
+            b = P(b)
+            y, _ = minres(A, b, M=M, rtol=0.1 * self.accept, maxiter=200)
+            true = np.linalg.norm(b - A @ y) / max(np.linalg.norm(b), 1e-300)
+            if not true <= self.accept:
+                raise NotConvergedError(f"MINRES: shifted tangent solve reached a relative residual {true:.2e}",
+                                        stats={"residual": true, "shift": sigma})
+            return y
+        return inverse
+
+    def _nu(self, u, X0, definite=True):
+        """The lowest eigenvalue of ``K_T(u) phi = nu M phi``, its vector and the search's information
+        (:func:`continuum.monitor.lowest_eigenvalue`: shift-invert about 0 by the path's solves; below the
+        spectrum by :class:`ShiftedFactor` where the tangent is not definite)."""
         P, n = self.P, u.size
         KT = TangentOperator(self.model, np.reshape(u, (self.model.n, 3)), ea=self.ea, diag_fixed=0.0)
         op = lambda f: LinearOperator((n, n), matvec=f, dtype=float)
         count = [0]
 
-        def inverse(b):
-            count[0] += 1
-            return self.solve(u, P(b))
+        def counted(inverse):
+            def apply(b):
+                count[0] += 1
+                return inverse(b)
+            return apply
         v0 = P(self.factor(P(np.random.default_rng(self.seed).standard_normal(n)))) if X0 is None else X0[:, 0]
-        try:
-            w, X = eigsh(op(lambda x: P(KT(P(x)))), k=1, M=op(lambda x: P(self.mass * P(x))), sigma=0.0, which="LM",
-                         v0=v0, OPinv=op(inverse), tol=self.tol, maxiter=self.budget, ncv=12)
-        except ArpackNoConvergence as e:
-            raise NotConvergedError(f"the tangent's lowest eigenvalue did not converge in {count[0]} applications",
-                                    stats={"applications": count[0]}) from e
+
+        def nearest(sigma, k):
+            inverse = (lambda b: self.solve(u, P(b))) if sigma == 0.0 else self._shifted_inverse(u, KT, sigma)
+            try:
+                return eigsh(op(lambda x: P(KT(P(x)))), k=k, M=op(lambda x: P(self.mass * P(x))), sigma=sigma,
+                             which="LM", v0=v0, OPinv=op(counted(inverse)), tol=self.tol, maxiter=self.budget,
+                             ncv=max(12, 2 * k + 2))
+            except ArpackNoConvergence as e:
+                raise NotConvergedError(f"the tangent's eigenvalues nearest {sigma:.3g} did not converge in "
+                                        f"{count[0]} applications", stats={"applications": count[0]}) from e
+
+        def negatives(sigma):
+            if sigma == 0.0 and definite:
+                return 0
+            if self.shifted is None:
+                self.shifted = ShiftedFactor(self.model, self.ea, self.mass)
+            return self.shifted.at(u, sigma)
+        nu, phi, info = lowest_eigenvalue(nearest, negatives)
         self.applications.append(count[0])
-        return float(w[0]), X
+        return nu, phi, info
 
     def lowest(self, u, X0=None):
         if self.nu0 is None:
@@ -119,6 +176,14 @@ class HmpsStability:
             self.nu0 = self._nu(zero, None)[0]
         if not self.factor.at(u):
             self.factor.track(u)
-        self.definite.append(self.factor.last is not None and np.array_equal(self.factor.last, np.ravel(u)))
-        nu, X = self._nu(u, X0)
-        return nu / self.nu0, np.column_stack([X[:, 0], X[:, 0]])
+        definite = self.factor.last is not None and np.array_equal(self.factor.last, np.ravel(u))
+        self.definite.append(definite)
+        nu, phi, info = self._nu(u, X0, definite)
+        self.negative.append(info["negative"])
+        self.shifts.append(len(info["shifts"]))
+        return nu / self.nu0, np.column_stack([phi, phi])
+
+    def release(self):
+        if self.shifted is not None:
+            self.shifted.release()
+            self.shifted = None

@@ -149,17 +149,22 @@ class TangentCholesky:
         self.info["setup_s"] = time.perf_counter() - t0
         self.info["setup_cpu_s"] = time.process_time() - c0
 
-    def factorize(self, u=None):
-        """Assemble at the state ``u`` (flat 3n or (n, 3); None: zero) and factorize.
-        Raises :class:`~linear_algebra.pardiso.PardisoError` (-4) if the matrix is not definite."""
+    def factorize(self, u=None, diagonal=None, indefinite=False):
+        """Assemble at the state ``u`` (flat 3n or (n, 3); None: zero), add ``diagonal`` (one value per
+        free DOF, e.g. ``-sigma M``) and factorize.  Raises :class:`~linear_algebra.pardiso.PardisoError`
+        (-4) if the matrix is not definite, unless ``indefinite`` (the handle then turns Bunch-Kaufman
+        for good, and ``negative`` counts the negative pivots: 0 for a definite matrix)."""
         t0 = time.perf_counter()
         data = self.pattern.fill(None if u is None else np.reshape(u, (-1, 3)), self.ea)
         if self.anchors.size:
             if self.sigma == 0.0:
                 self.sigma = float(np.median(data[self.diag_pos]))
             data[self.diag_pos[self.anchors]] += self.sigma
+        if diagonal is not None:
+            data[self.diag_pos] += diagonal
         t1 = time.perf_counter()
-        self.solver.factorize(data)  # keeps its own float32 / float64 copy
+        self.solver.factorize(data, indefinite_fallback=indefinite)  # keeps its own float32 / float64 copy
+        self.negative = int(self.solver.iparm[22]) if self.solver.mtype[0] == -2 else 0
         del data
         t2 = time.perf_counter()
         si = self.solver.info
