@@ -28,8 +28,16 @@ import scipy.linalg as sl
 
 from continuum.errors import NotConvergedError
 from continuum.monitor import lowest_eigenvalue
+from linear_algebra.threads import solver_threads
 
 RNG = np.random.default_rng(7)
+
+
+def _eigh(K, M):
+    """Dense generalized eigenvalues on one BLAS thread (two threads beside the PARDISO/OpenMP pools of the
+    solvers measured 15 s against 0.2 s for n = 1056 on the shared 2-core machine)."""
+    with solver_threads(blas=1):
+        return sl.eigh(K, M, eigvals_only=True)
 
 
 def _pencil(w):
@@ -125,7 +133,7 @@ def test_fem_monitor_reports_the_lowest(fem_column, monkeypatch, cut):
         for t in (0.0,) + FEM_T:
             x = fp.reduce(t * res.factors[0] * res.u0)
             mu, _ = st.lowest(x)
-            w = sl.eigh(fp.factor_at(x)[1].toarray(), st.M.toarray(), eigvals_only=True)
+            w = _eigh(fp.factor_at(x)[1].toarray(), st.M.toarray())
             w0 = w[0] if w0 is None else w0
             dense.append(w / w0)
             mus.append(mu)
@@ -151,23 +159,25 @@ HMPS_T = (0.5, 5.0, 9.25)  # measured critical factors 6.47, 58.5, 61.1 (ratios 
 
 
 def _hmps_dense(model, u):
-    from hmps.static.tangent import TangentOperator
+    """The dense pencil's eigenvalues: the row assembly of the tangent
+    (:func:`~hmps.static.tangent.assemble_tangent_by_rows`, not the pattern fill the factors use),
+    checked against the matrix-free tangent the monitor's eigen-solves apply, on the free DOFs."""
+    from hmps.static.tangent import TangentOperator, assemble_tangent_by_rows
     free = np.flatnonzero(model.mask.ravel() > 0)
+    K = assemble_tangent_by_rows(model, np.reshape(u, (model.n, 3)), model.ea).toarray()[np.ix_(free, free)]
     KT = TangentOperator(model, np.reshape(u, (model.n, 3)), ea=model.ea, diag_fixed=0.0)
-    E = np.zeros(3 * model.n)
-    cols = []
-    for j in free:  # the matrix-free tangent column by column: independent of the assembled factor
-        E[j] = 1.0
-        cols.append(KT(E)[free])
-        E[j] = 0.0
-    K = np.column_stack(cols)
-    return sl.eigh(0.5 * (K + K.T), np.diag(np.repeat(model.density, 3)[free]), eigvals_only=True)
+    for _ in range(2):
+        x = np.zeros(3 * model.n)
+        x[free] = RNG.standard_normal(free.size)
+        assert np.linalg.norm(KT(x)[free] - K @ x[free]) <= 1e-10 * np.linalg.norm(K @ x[free])
+    return _eigh(0.5 * (K + K.T), np.diag(np.repeat(model.density, 3)[free]))
 
 
 @pytest.mark.parametrize("cut", [False, True])
 def test_hmps_monitor_reports_the_lowest(hmps_column, monkeypatch, cut):
     import hmps.analysis.tangent_monitor as tm
     from hmps.analysis.path import MONITOR_ACCEPT, HmpsPath
+    from hmps.dynamics.integrator import kernel_threads
     model, res = hmps_column
     if cut:
         _one_nearest(monkeypatch, tm)
@@ -177,12 +187,13 @@ def test_hmps_monitor_reports_the_lowest(hmps_column, monkeypatch, cut):
     w0 = _hmps_dense(model, np.zeros(3 * model.n))[0]
     dense, mus, nearest = [], [], []
     try:
-        for t in HMPS_T:
-            u = (t * res.factors[0] * res.u0).ravel()
-            mus.append(st.lowest(u)[0])
-            w = _hmps_dense(model, u) / w0
-            dense.append(w)
-            nearest.append(w[np.argmin(np.abs(w))])
+        with kernel_threads(model), solver_threads():  # the path's thread policy (hmps.analysis.path)
+            for t in HMPS_T:
+                u = (t * res.factors[0] * res.u0).ravel()
+                mus.append(st.lowest(u)[0])
+                w = _hmps_dense(model, u) / w0
+                dense.append(w)
+                nearest.append(w[np.argmin(np.abs(w))])
     finally:
         st.release()
         hp.release()
