@@ -4,7 +4,7 @@ point, the FEM limit load against the beam models' value, and a stalled run refu
 * Passing the limit point: the load factor rises, reaches an interior maximum and falls, and the
   tangent gets at least one more negative eigenvalue across the maximum (at a limit point of a symmetric
   tangent an eigenvalue crosses zero: ``K_T t = -lam' f`` with ``lam' = 0`` there).  FEM: the
-  factor's inertia (exact count); HMPS: the monitor's eigenvalue nearest zero changes sign between
+  factor's inertia (exact count); HMPS: the monitor's lowest eigenvalue changes sign between
   the unloaded state and the first falling state.
 * The FEM limit load of the frame itself (L = 1.2 m, HexS2 h = 10 mm) against P L^2 / EI = 18.5 of
   beam models, within 2 %: the continuum's rigid corner (d x d) shortens each member's flexible
@@ -27,7 +27,7 @@ SMALL = {"length": 0.15, "load_at": 0.03}  # the quick study's frame: L/d = 7.5
 
 
 def _passes_limit(df):
-    load = df["load"].to_numpy()
+    load = df["load_factor"].to_numpy()
     k = int(np.argmax(load))
     assert 0 < k < len(load) - 1, "the load maximum must be an interior state"
     assert np.all(np.diff(load[:k + 1]) > 0) and load[-1] < load[k]

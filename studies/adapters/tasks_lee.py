@@ -3,10 +3,9 @@ along its load path through the first limit point and into the snap-back, by the
 HMPS (arc-length continuation, :mod:`continuum.continuation`, each state monitored,
 :mod:`continuum.monitor`), and by the HMPS dynamic load increment loaded past the limit load.
 
-Every arc-length state gives one row: the load P [N], the arc length (cumulative, the RMS change
-of the unknowns [m]), the load slab's read-outs ``down`` and ``across`` [m] and the stability
-monitor's ``mu_min`` (the tangent's eigenvalue nearest zero in the mass metric, over the unloaded
-one's); FEM rows add the count of negative tangent eigenvalues (the factor's inertia).  A path stops
+Every arc-length state gives one row of :func:`studies.adapters.path_trace.trace` (load factor, arc
+length, the load slab's read-outs ``down`` and ``across`` [m], the monitor's ``mu_min`` and the count
+of negative tangent eigenvalues); the result's ``force`` [N] is the load at load factor 1.  A path stops
 ``until`` "limit": once the load has fallen ``drop`` (relative) below its maximum, or "snap-back":
 once ``down`` has fallen ``drop`` (relative) below its maximum after the load maximum.
 """
@@ -14,26 +13,25 @@ import math
 
 import numpy as np
 
-from fem_reference.paths import run_path as fem_run_path
-from hmps.analysis.path import run_path as hmps_run_path
 from hmps.static import solve_static
 
 from ..harness.progress import current as current_progress
 from ..scenes.columns import whole_cells
 from ..scenes.frames import lee_frame
 from . import run_fem, run_hmps
+from .path_trace import trace
 
 UNTIL = ("limit", "snap-back")
 
 
-def stop_rule(read, until: str, drop: float):
-    """``stop(lam, u)`` of a Lee's-frame path (module docstring); ``read(u)`` gives the read-outs."""
+def stop_rule(until: str, drop: float):
+    """``stop(load_factor, values)`` of a Lee's-frame path (module docstring) on the read-outs ``values``."""
     if until not in UNTIL:
         raise ValueError(f"until: choose one of {UNTIL}, got {until!r}")
     seen = {"lam": -math.inf, "down": -math.inf, "passed": False}
 
-    def stop(lam, u):
-        down = read(u)["down"]
+    def stop(lam, values):
+        down = values["down"]
         seen["passed"] |= lam < (1.0 - drop) * seen["lam"]
         seen["lam"], seen["down"] = max(seen["lam"], lam), max(seen["down"], down)
         if until == "limit":
@@ -42,18 +40,14 @@ def stop_rule(read, until: str, drop: float):
     return stop
 
 
-def _rows(path, stability, readouts, force, negative=None) -> list:
-    rows = []
-    for k, (lam, arc, v, mu) in enumerate(zip(path.load_factors, path.arc, readouts, stability["mu_min"])):
-        row = {"load": lam * force, "arc": arc, "down": v["down"], "across": v["across"], "mu_min": mu}
-        if negative is not None:
-            row["negative"] = int(negative[k])
-        rows.append(row)
-    return rows
-
-
 def _force(sc) -> float:
     return -float(sc.loads[0].force[2])
+
+
+def _result(sc, traced, size: dict) -> dict:
+    rows, stability, stats = traced
+    return {"path": rows, "events": stability["events"], "stats": stats, "force": _force(sc), "theory": sc.theory,
+            **size}
 
 
 def fem_lee(scene_args: dict, h: float, element: str = "hexs2", refine: int = 1, ds: float = 0.02,
@@ -62,14 +56,8 @@ def fem_lee(scene_args: dict, h: float, element: str = "hexs2", refine: int = 1,
     ``h / refine``; first arc length ``ds`` [m] (RMS of the unknowns, adapted)."""
     sc = lee_frame(**scene_args)
     model = run_fem.build_model(sc, h, element, refine)
-    read = lambda u: run_fem.read(model, sc, u)
-    values = []
-    stop = stop_rule(read, until, drop)
-    path, stability, stats = fem_run_path(model, "arc-length", ds=ds, stop=stop, max_steps=max_steps,
-                                          record=lambda lam, u: values.append(read(u)), name=sc.name)
-    rows = _rows(path, stability, values, _force(sc), stability["negative_eigenvalues"])
-    return {"path": rows, "events": stability["events"], "stats": stats, "n_dof": int(model.n_dof),
-            "theory": sc.theory}
+    traced = trace("fem", model, lambda u: run_fem.read(model, sc, u), stop_rule(until, drop), ds, max_steps, sc.name)
+    return _result(sc, traced, {"n_dof": int(model.n_dof)})
 
 
 def hmps_lee(scene_args: dict, l0: float, ea: float = 0.0, re_factor: float = 2.1, ds: float = 0.02,
@@ -79,13 +67,9 @@ def hmps_lee(scene_args: dict, l0: float, ea: float = 0.0, re_factor: float = 2.
     sc = lee_frame(**scene_args)
     whole_cells(sc, l0)
     model = run_hmps.build_model(sc, l0, re_factor, ea=ea)
-    read = lambda x: run_hmps.read(model, sc, np.reshape(x, (-1, 3)))
-    values = []
-    stop = stop_rule(read, until, drop)
-    path, stability, stats = hmps_run_path(model, "arc-length", ds=ds, stop=stop, max_steps=max_steps,
-                                           record=lambda lam, x: values.append(read(x)), name=sc.name)
-    return {"path": _rows(path, stability, values, _force(sc)), "events": stability["events"], "stats": stats,
-            "particles": int(model.n), "theory": sc.theory}
+    traced = trace("hmps", model, lambda x: run_hmps.read(model, sc, np.reshape(x, (-1, 3))), stop_rule(until, drop),
+                   ds, max_steps, sc.name)
+    return _result(sc, traced, {"particles": int(model.n)})
 
 
 def member_period(sc, length: float) -> float:

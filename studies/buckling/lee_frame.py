@@ -28,7 +28,7 @@ negative eigenvalue of an out-of-plane (u_y) mode before the in-plane limit poin
 HexS2 h = 10 mm, L = 1.2 m: at ~50 kN against the limit at 54.1 kN; the factor's inertia counts
 one negative eigenvalue there and two past the limit).  The paths stay in the plane by symmetry
 (nothing loads the out-of-plane mode), so they are the in-plane benchmark; the monitor reports
-the eigenvalue nearest zero, which is the out-of-plane one from there on.
+the lowest eigenvalue, whichever mode's it is (the count of negative ones beside it).
 
     python -m studies run lee_frame [--quick]
 """
@@ -40,6 +40,7 @@ from continuum.continuation import limit_point
 from continuum.monitor import MU_TOL
 from hmps.analysis.stabilization_convention import kondo_factor
 
+from ..adapters.path_trace import first_limit
 from ..adapters.tasks_lee import fem_lee, hmps_lee, hmps_lee_dli
 from ..harness.cases import Case
 from ..harness.records import select
@@ -97,35 +98,38 @@ def label(rec) -> str:
 
 
 def path_frame(res) -> pd.DataFrame:
-    return pd.DataFrame(res["path"])
+    """The rows of a path (:func:`studies.adapters.path_trace.trace`) with the load ``P [N]``."""
+    df = pd.DataFrame(res["path"])
+    df["P [N]"] = df["load_factor"] * res["force"]
+    return df
 
 
 def _at(df, arc, col):
-    return float(np.interp(arc, df["arc"], df[col]))
+    return float(np.interp(arc, df["arc_length"], df[col]))
 
 
 def landmarks(df: pd.DataFrame) -> dict:
-    """Limit point (load maximum), snap-back point (``down`` maximum after it) and the first sign
-    change of the monitor's eigenvalue along a path."""
+    """The first limit point (:func:`~studies.adapters.path_trace.first_limit`: the first local load
+    maximum), the snap-back point (the ``down`` maximum after it), the first state the monitor's
+    eigenvalue is negative and the counts of negative eigenvalues along a path (:func:`path_frame`)."""
     out = {}
-    lim = limit_point(df["arc"], df["load"])
+    lim = first_limit(df.to_dict("records"))
     if lim is not None:
-        out.update({"limit load [N]": lim[0], "down at limit [m]": _at(df, lim[1], "down"),
-                    "across at limit [m]": _at(df, lim[1], "across")})
-    k = int(np.argmax(df["load"]))
-    after = df.iloc[k:]
-    j = int(np.argmax(after["down"].to_numpy())) + k
-    if 0 < j < len(df) - 1 and j > k:
-        snap = limit_point(df["arc"], df["down"], j)
-        out.update({"snap-back down [m]": snap[0], "load at snap-back [N]": _at(df, snap[1], "load"),
-                    "across at snap-back [m]": _at(df, snap[1], "across")})
+        force = float(df["P [N]"].iloc[lim["index"]] / df["load_factor"].iloc[lim["index"]])
+        k = lim["index"]
+        out.update({"limit load [N]": lim["load_factor"] * force, "down at limit [m]": _at(df, lim["arc_length"], "down"),
+                    "across at limit [m]": _at(df, lim["arc_length"], "across")})
+        j = int(np.argmax(df["down"].to_numpy()[k:])) + k
+        if j > k and j < len(df) - 1:
+            snap = limit_point(df["arc_length"], df["down"], j)
+            out.update({"snap-back down [m]": snap[0], "load at snap-back [N]": _at(df, snap[1], "P [N]"),
+                        "across at snap-back [m]": _at(df, snap[1], "across")})
     neg = np.flatnonzero(df["mu_min"].to_numpy() < -MU_TOL)
     if neg.size:
-        out["load at first mu_min < 0 [N]"] = float(df["load"].iloc[neg[0]])
-    if "negative" in df:
-        cross = np.flatnonzero(np.diff(df["negative"].to_numpy()) > 0)
-        out["negative eigenvalues at the end"] = int(df["negative"].iloc[-1])
-        out["loads where one more eigenvalue is negative [N]"] = ", ".join(f"{df['load'].iloc[c + 1]:.4g}" for c in cross)
+        out["load at first mu_min < 0 [N]"] = float(df["P [N]"].iloc[neg[0]])
+    cross = np.flatnonzero(np.diff(df["negative"].to_numpy()) > 0)
+    out["negative eigenvalues at the end"] = int(df["negative"].iloc[-1])
+    out["loads where one more eigenvalue is negative [N]"] = ", ".join(f"{df['P [N]'].iloc[c + 1]:.4g}" for c in cross)
     return out
 
 
@@ -166,11 +170,11 @@ def dli_summary(records) -> dict:
     static = [r for r in select(records, hmps_lee, length=p["scene_args"]["length"], l0=p["l0"]) if r["params"]["ea"] == 0]
     if static:
         df = path_frame(static[0]["result"])
-        rising = df.iloc[:int(np.argmax(df["load"])) + 1]
-        ref = np.interp(load, rising["load"], rising["down"], right=np.nan)
+        rising = df.iloc[:int(np.argmax(df["P [N]"])) + 1]
+        ref = np.interp(load, rising["P [N]"], rising["down"], right=np.nan)
         off = np.flatnonzero((load < res["peak"]) & ~(np.abs(down - ref) <= DEPART * np.abs(ref)))
         out["DLI departs from the static path at [N]"] = float(load[off[0]]) if off.size else np.nan
-        out["static limit load [N]"] = float(rising["load"].max())
+        out["static limit load [N]"] = float(rising["P [N]"].max())
     return out
 
 
@@ -182,8 +186,8 @@ def plot(records, table):
         L = rec["params"]["scene_args"]["length"]
         style = "-" if "FEM" in label(rec) else "o--"
         for ax, col in zip(axes[:2], ("down", "across")):
-            ax.plot(df[col] / L, df["load"] / th["EI_over_L2"], style, ms=3, label=label(rec))
-        axes[2].plot(df["arc"] / L, df["mu_min"], style, ms=3, label=label(rec))
+            ax.plot(df[col] / L, df["P [N]"] / th["EI_over_L2"], style, ms=3, label=label(rec))
+        axes[2].plot(df["arc_length"] / L, df["mu_min"], style, ms=3, label=label(rec))
     for rec in select(records, hmps_lee_dli):
         h, th = rec["result"]["history"], rec["result"]["theory"]
         L = rec["params"]["scene_args"]["length"]
@@ -195,7 +199,7 @@ def plot(records, table):
     axes[0].set(xlabel="down / L (load point)", ylabel="P L² / EI")
     axes[1].set(xlabel="across / L (load point)")
     axes[2].axhline(0, color="k", lw=0.8)
-    axes[2].set(xlabel="arc length / L", ylabel="mu_min (nearest zero, over unloaded)", title="stability monitor")
+    axes[2].set(xlabel="arc length / L", ylabel="mu_min (lowest, over unloaded)", title="stability monitor")
     axes[2].grid(alpha=0.3)
     axes[0].legend(fontsize=7)
     fig.suptitle("Lee's frame: arc-length paths through the first limit point")
@@ -216,8 +220,9 @@ def report(records, quick: bool):
                     f"{dli['DLI final down [m]']:.4g} m.")
     note = ("Lee's frame, steel, section 20 mm (in plane) x 30 mm, mean-slab hinge pins; 'limit': the parabola through "
             "the load's maximum along the arc length; 'snap-back': the maximum of the load point's downward "
-            "displacement after the limit; mu_min: the tangent's eigenvalue nearest zero in the mass metric over the "
-            "unloaded one's (the out-of-plane mode's once it is the nearest).")
+            "displacement after the limit; mu_min: the tangent's lowest eigenvalue in the mass metric over the "
+            "unloaded one's (the out-of-plane mode's where it is the lowest); negative: the count of negative tangent "
+            "eigenvalues.")
     if dli:
         table = pd.concat([table, pd.DataFrame([{"solver": "HMPS DLI l0 = 5 mm, L = 0.15 m", **dli}])], ignore_index=True)
     return [write_table(table, STUDY, reading, quick, note), save_figure(plot(records, table), STUDY, reading, quick)]

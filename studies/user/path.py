@@ -2,12 +2,12 @@
 arc-length continuation, in HMPS and in the SVK FEM, through its limit points.
 
 The loads of the file are the reference load; the load factor lambda scales them.  Both solvers
-follow the equilibrium path by Crisfield's arc-length method (:mod:`continuum.continuation`;
+follow the equilibrium path by Crisfield's arc-length method (:func:`studies.adapters.path_trace.trace`:
 HMPS :mod:`hmps.analysis.path`, Newton–Krylov; FEM :mod:`fem_reference.paths`, SVK) from the
 unloaded state until the read-out ``[run.path] readout`` reaches ``until``, recording at every
-converged state the load factor, the arc length, every read-out and the tangent's lowest
+converged state the load factor, the arc length, every read-out, the tangent's lowest
 eigenvalue (the stability monitor, :mod:`continuum.monitor`: it changes sign at a limit point or
-a bifurcation).  HMPS runs at every spacing of the file (E_a = 0, re of the file), the FEM on
+a bifurcation) and the count of negative ones.  HMPS runs at every spacing of the file (E_a = 0, re of the file), the FEM on
 every mesh ``h / refinements``.  A run that does not reach ``until`` within ``max_steps`` steps,
 or whose arc length stalls, fails with its statistics (steps, load factor, arc length reached):
 no partial path is reported as done.  Written under ``<reports>/user/<name>/``: ``path.csv`` (every
@@ -21,13 +21,9 @@ import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
 
-from continuum.continuation import limit_point
-from fem_reference.paths import run_path as fem_run_path
-from hmps.analysis.path import run_path as hmps_run_path
-
 from ..adapters import run_fem, run_hmps
+from ..adapters.path_trace import first_limit, trace
 from ..harness.cases import Case
-from ..harness.progress import current as current_progress
 from ..harness.records import select
 from ..harness.report import save_figure, write_table
 from ..scenes import SCENES
@@ -36,26 +32,11 @@ from ..scenes.file_reader import json_content
 
 def _until(name: str, until: float):
     """The stop rule: the read-out ``name`` has reached ``until`` (in the direction of its sign)."""
-    return lambda values: math.copysign(1.0, until) * values[name] >= abs(until)
+    return lambda lam, values: math.copysign(1.0, until) * values[name] >= abs(until)
 
 
-def _states(read, stop_at, method: str, readout: str, budget: int):
-    """(rows, record, stop) of a path: ``record(lam, u)`` appends the read-outs of every converged
-    state (and reports the step to the harness's progress line)."""
-    rows = []
-    report = current_progress()
-
-    def record(lam, u):
-        rows.append({"load_factor": float(lam), **{k: float(v) for k, v in read(u).items()}})
-        if report is not None:
-            report({"method": method, "load_factor": float(lam), "steps": len(rows), "budget": budget,
-                    readout: f"{rows[-1][readout]:.4g}"})
-    return rows, record, lambda lam, u: stop_at(rows[-1]) if rows else False
-
-
-def _result(path, stability, stats, rows, size: dict) -> dict:
-    for row, arc in zip(rows, path.arc):
-        row["arc_length"] = float(arc)
+def _result(traced, size: dict) -> dict:
+    rows, stability, stats = traced
     return {"path": rows, "stability": stability, "stats": stats, **size}
 
 
@@ -64,11 +45,9 @@ def hmps_file_path(scene_args: dict, l0: float, re_factor: float, readout: str, 
     """HMPS arc-length path of the file's scene at spacing ``l0`` until ``readout`` reaches ``until``."""
     sc = SCENES["file"](**scene_args)
     model = run_hmps.build_model(sc, l0, re_factor)
-    rows, record, stop = _states(lambda x: run_hmps.read(model, sc, x.reshape(-1, 3)), _until(readout, until),
-                                 f"HMPS arc-length, {model.n} particles", readout, max_steps)
-    path, stability, stats = hmps_run_path(model, "arc-length", ds=ds, stop=stop, max_steps=max_steps, record=record,
-                                           name=sc.name)
-    return _result(path, stability, stats, rows, {"particles": model.n})
+    traced = trace("hmps", model, lambda x: run_hmps.read(model, sc, x.reshape(-1, 3)), _until(readout, until), ds,
+                   max_steps, sc.name, show=readout)
+    return _result(traced, {"particles": model.n})
 
 
 def fem_file_path(scene_args: dict, h: float, refine: int, element: str, readout: str, until: float, ds: float,
@@ -76,11 +55,9 @@ def fem_file_path(scene_args: dict, h: float, refine: int, element: str, readout
     """SVK FEM arc-length path of the file's scene on the mesh ``h / refine`` (as :func:`hmps_file_path`)."""
     sc = SCENES["file"](**scene_args)
     model = run_fem.build_model(sc, h, element, refine)
-    rows, record, stop = _states(lambda u: run_fem.read(model, sc, u), _until(readout, until),
-                                 f"FEM arc-length, {model.n_dof} dofs", readout, max_steps)
-    path, stability, stats = fem_run_path(model, "arc-length", ds=ds, stop=stop, max_steps=max_steps, record=record,
-                                          name=sc.name)
-    return _result(path, stability, stats, rows, {"n_dof": int(model.n_dof)})
+    traced = trace("fem", model, lambda u: run_fem.read(model, sc, u), _until(readout, until), ds, max_steps, sc.name,
+                   show=readout)
+    return _result(traced, {"n_dof": int(model.n_dof)})
 
 
 def cases(content: dict, scene, spec, study: str) -> list:
@@ -94,23 +71,11 @@ def cases(content: dict, scene, spec, study: str) -> list:
     return out
 
 
-def first_limit(rows: list) -> dict | None:
-    """The first limit point of a path: the first state whose load factor exceeds both neighbours'
-    (refined by the parabola through the three, :func:`continuum.continuation.limit_point`), with the
-    read-outs of that state; None if the load factor never falls."""
-    lam = [r["load_factor"] for r in rows]
-    for k in range(1, len(lam) - 1):
-        if lam[k] > lam[k - 1] and lam[k] >= lam[k + 1]:
-            value, arc = limit_point([r["arc_length"] for r in rows], lam, k)
-            return {"load_factor": value, "arc_length": arc, "state": rows[k]}
-    return None
-
-
 def _run_row(r, solver: str, readout: str) -> dict:
     res = r["result"]
     lim = first_limit(res["path"])
     p = r["params"]
-    mu = res["stability"]["mu_min"]
+    mu = [s["mu_min"] for s in res["path"]]
     return {"solver": solver, "l0 or h [mm]": (p["l0"] if solver == "HMPS" else p["h"] / p["refine"]) * 1e3,
             "size": res.get("particles", res.get("n_dof")), "steps": len(res["path"]),
             "first limit load factor": lim["load_factor"] if lim else math.nan,
@@ -129,10 +94,8 @@ def summarize(spec, records) -> tuple:
     for solver, r in runs:
         row = _run_row(r, solver, readout)
         summary.append(row)
-        mu = r["result"]["stability"]["mu_min"]
         for k, s in enumerate(r["result"]["path"]):
-            states.append({"solver": solver, "l0 or h [mm]": row["l0 or h [mm]"], "step": k + 1, **s,
-                           "mu_min": mu[k] if k < len(mu) else math.nan})
+            states.append({"solver": solver, "l0 or h [mm]": row["l0 or h [mm]"], "step": k + 1, **s})
     summary = pd.DataFrame(summary)
     fem = summary[summary["solver"] == "FEM"]
     ref = fem["first limit load factor"].iloc[-1] if len(fem) else math.nan
