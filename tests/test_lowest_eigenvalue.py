@@ -13,12 +13,15 @@
   eigenvalue nearest zero POSITIVE and its lowest negative (where shift-invert about 0 alone, the
   monitors' former answer, is wrong in sign), and the same states with the search about 0 cut to
   one eigenvalue go through shifts below the spectrum and still give the lowest.
+* HMPS on a column between mean-slab pins (6 mean constraints): the free-DOF tangent's LDL^T alone
+  overcounts (its Cholesky fails where the constrained tangent is definite); the count on the
+  constraint set from its border's Schur complement equals the dense count on ``C x = 0``.
 
 Tolerances.  FEM: ARPACK at tol 1e-8 on exact factor solves gives the shift-inverted Ritz value to
 ~1e-8 relative, so mu to 1e-8 (|mu| + |shift|/nu0); 1e-6 is asserted.  HMPS: ARPACK at tol 1e-6 with
 inverses applied to a true relative residual of 1e-5 (``MONITOR_ACCEPT``) perturbs the shift-inverted
 operator by ~1e-5 relative, so mu to ~1e-5 (|mu| + |shift|/nu0) <= 3e-5 |mu| here; 1e-4 relative is
-asserted (the dense reference is exact to round-off).
+asserted (the dense reference is exact to round-off; measured errors: FEM ~1e-9, HMPS ~1e-8).
 """
 import dataclasses
 
@@ -84,10 +87,23 @@ def test_a_count_that_never_reaches_zero_is_refused():
 
 # -- both solvers on a column past its first critical loads ------------------------------------
 
-def _column():
+def _column(supports="fixed-free"):
     from studies.scenes.columns import column
-    sc = column(length=0.2, supports="fixed-free")
+    sc = column(length=0.2, supports=supports)
     return dataclasses.replace(sc, size=(sc.size[0], 0.02, 0.01))  # 20 x 10 mm: the weak axis buckles first
+
+
+def _pinned_column():
+    """The 20 x 10 mm column between mean-slab pins (x, y, z at the base, y, z at the top) with the
+    mean u_z of the half y > 10 mm of the 5 mm above the base slab held too: 6 mean constraints and no
+    gauge (the pins
+    alone leave the rotation about the axis free, a null vector of the tangent only at equilibrium)."""
+    from continuum.regions import Region
+    from continuum.scene import Support
+    sc = _column("pinned-pinned")
+    base = sc.supports[0].region
+    half = Region((base.hi[0], 0.01, -np.inf), (base.hi[0] + 0.005, np.inf, np.inf))  # the next 5 mm, half
+    return dataclasses.replace(sc, supports=tuple(sc.supports) + (Support(half, "z", kind="mean"),))
 
 
 def _one_nearest(monkeypatch, module):
@@ -155,13 +171,16 @@ def hmps_column():
     return model, critical_loads(model, k=3)
 
 
-HMPS_T = (0.5, 5.0, 9.25)  # measured critical factors 6.47, 58.5, 61.1 (ratios 9.04, 9.44): 0, 1, 2 negative
+HMPS_T = (0.5, 5.0, 9.25)
+PINNED_T = (0.5, 2.0, 4.5)  # pinned-pinned: the weak axis' second critical factor at 4 times the first  # measured critical factors 6.47, 58.5, 61.1 (ratios 9.04, 9.44): 0, 1, 2 negative
 
 
 def _hmps_dense(model, u):
-    """The dense pencil's eigenvalues: the row assembly of the tangent
+    """The dense pencil's eigenvalues on the admissible space: the row assembly of the tangent
     (:func:`~hmps.static.tangent.assemble_tangent_by_rows`, not the pattern fill the factors use),
-    checked against the matrix-free tangent the monitor's eigen-solves apply, on the free DOFs."""
+    checked against the matrix-free tangent the monitor's eigen-solves apply, on an orthonormal basis
+    Z of the free DOFs with ``C x = 0`` (the mean constraints; the supports leave no rigid motion)."""
+    from continuum.kinematics import free_rigid_modes
     from hmps.static.tangent import TangentOperator, assemble_tangent_by_rows
     free = np.flatnonzero(model.mask.ravel() > 0)
     K = assemble_tangent_by_rows(model, np.reshape(u, (model.n, 3)), model.ea).toarray()[np.ix_(free, free)]
@@ -170,34 +189,70 @@ def _hmps_dense(model, u):
         x = np.zeros(3 * model.n)
         x[free] = RNG.standard_normal(free.size)
         assert np.linalg.norm(KT(x)[free] - K @ x[free]) <= 1e-10 * np.linalg.norm(K @ x[free])
-    return _eigh(0.5 * (K + K.T), np.diag(np.repeat(model.density, 3)[free]))
+    M = np.repeat(model.density, 3)[free]
+    if not model.mean_constraints:
+        return _eigh(0.5 * (K + K.T), np.diag(M))
+    C = model.constraint_matrix()
+    assert free_rigid_modes(model.X0, model.mask.ravel() == 0, C).shape[1] == 0  # no gauge
+    Z = sl.null_space(C[:, free])
+    return _eigh(Z.T @ (0.5 * (K + K.T)) @ Z, Z.T @ (M[:, None] * Z))
+
+
+def _hmps_monitor(model, states):
+    """(mu_min per state, the monitor) of :class:`~hmps.analysis.tangent_monitor.HmpsStability` on the
+    path's solves, made and run inside the path's thread policy as :func:`hmps.analysis.path.run_path`
+    does (a PARDISO handle analysed under one MKL thread count and factorized under another crashed
+    MKL here: measured, a segmentation fault in the Cholesky of the pinned column at 2 -> 1 threads)."""
+    import hmps.analysis.tangent_monitor as tm
+    from hmps.analysis.path import MONITOR_ACCEPT, HmpsPath
+    from hmps.dynamics.integrator import kernel_threads
+    with kernel_threads(model), solver_threads():
+        hp = HmpsPath(model)
+        st = tm.HmpsStability(model, lambda u, b: hp.solve(u, b[:, None], MONITOR_ACCEPT)[:, 0], hp.factor,
+                              accept=MONITOR_ACCEPT)
+        try:
+            mus = [st.lowest(np.ravel(u))[0] for u in states]
+        finally:
+            st.release()
+            hp.release()
+    return mus, st
 
 
 @pytest.mark.parametrize("cut", [False, True])
 def test_hmps_monitor_reports_the_lowest(hmps_column, monkeypatch, cut):
     import hmps.analysis.tangent_monitor as tm
-    from hmps.analysis.path import MONITOR_ACCEPT, HmpsPath
-    from hmps.dynamics.integrator import kernel_threads
     model, res = hmps_column
     if cut:
         _one_nearest(monkeypatch, tm)
-    hp = HmpsPath(model)
-    st = tm.HmpsStability(model, lambda u, b: hp.solve(u, b[:, None], MONITOR_ACCEPT)[:, 0], hp.factor,
-                          accept=MONITOR_ACCEPT)
+    states = [t * res.factors[0] * res.u0 for t in HMPS_T]
+    mus, st = _hmps_monitor(model, states)
     w0 = _hmps_dense(model, np.zeros(3 * model.n))[0]
-    dense, mus, nearest = [], [], []
-    try:
-        with kernel_threads(model), solver_threads():  # the path's thread policy (hmps.analysis.path)
-            for t in HMPS_T:
-                u = (t * res.factors[0] * res.u0).ravel()
-                mus.append(st.lowest(u)[0])
-                w = _hmps_dense(model, u) / w0
-                dense.append(w)
-                nearest.append(w[np.argmin(np.abs(w))])
-    finally:
-        st.release()
-        hp.release()
+    dense = [_hmps_dense(model, u) / w0 for u in states]
+    nearest = [w[np.argmin(np.abs(w))] for w in dense]
     counts = _check(dense, mus, st.negative, 1e-4)
     assert counts == [0, 1, 2]
     assert nearest[1] > 0 > mus[1]  # nearest zero positive, lowest negative
     assert (sum(st.shifts) > 0) == cut
+
+
+def test_hmps_count_on_the_constraint_set(monkeypatch):
+    """A column between mean-slab pins (:func:`_pinned_column`: 6 mean constraints): the free-DOF
+    tangent is indefinite where the admissible one is not, so the count comes from the LDL^T's
+    inertia and its border's Schur complement
+    (:class:`~hmps.analysis.tangent_monitor.ShiftedFactor`): it equals the dense count on the
+    constraint set, and mu_min the dense lowest there, at states with 0, 1 and 2 negative eigenvalues
+    (with the search about 0 cut to one eigenvalue, so the 1- and 2-negative states go through the
+    shifts)."""
+    import hmps.analysis.tangent_monitor as tm
+    from hmps.analysis.buckling import critical_loads
+    from studies.adapters import run_hmps
+    _one_nearest(monkeypatch, tm)
+    model = run_hmps.build_model(_pinned_column(), 0.005, 2.1)
+    assert len(model.mean_constraints) == 6
+    res = critical_loads(model, k=2)
+    states = [t * res.factors[0] * res.u0 for t in PINNED_T]
+    mus, st = _hmps_monitor(model, states)
+    w0 = _hmps_dense(model, np.zeros(3 * model.n))[0]
+    counts = _check([_hmps_dense(model, u) / w0 for u in states], mus, st.negative, 1e-4)
+    assert counts == [0, 1, 2] and st.negative == counts
+    assert sum(st.shifts) > 0
