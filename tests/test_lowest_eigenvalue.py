@@ -13,9 +13,6 @@
   eigenvalue nearest zero POSITIVE and its lowest negative (where shift-invert about 0 alone, the
   monitors' former answer, is wrong in sign), and the same states with the search about 0 cut to
   one eigenvalue go through shifts below the spectrum and still give the lowest.
-* HMPS on a column between mean-slab pins (6 mean constraints): the free-DOF tangent's LDL^T alone
-  overcounts (its Cholesky fails where the constrained tangent is definite); the count on the
-  constraint set from its border's Schur complement equals the dense count on ``C x = 0``.
 
 Tolerances.  FEM: ARPACK at tol 1e-8 on exact factor solves gives the shift-inverted Ritz value to
 ~1e-8 relative, so mu to 1e-8 (|mu| + |shift|/nu0); 1e-6 is asserted.  HMPS: ARPACK at tol 1e-6 with
@@ -93,19 +90,6 @@ def _column(supports="fixed-free"):
     return dataclasses.replace(sc, size=(sc.size[0], 0.02, 0.01))  # 20 x 10 mm: the weak axis buckles first
 
 
-def _pinned_column():
-    """The 20 x 10 mm column between mean-slab pins (x, y, z at the base, y, z at the top) with the
-    mean u_z of the half y > 10 mm of the 5 mm above the base slab held too: 6 mean constraints and no
-    gauge (the pins
-    alone leave the rotation about the axis free, a null vector of the tangent only at equilibrium)."""
-    from continuum.regions import Region
-    from continuum.scene import Support
-    sc = _column("pinned-pinned")
-    base = sc.supports[0].region
-    half = Region((base.hi[0], 0.01, -np.inf), (base.hi[0] + 0.005, np.inf, np.inf))  # the next 5 mm, half
-    return dataclasses.replace(sc, supports=tuple(sc.supports) + (Support(half, "z", kind="mean"),))
-
-
 def _one_nearest(monkeypatch, module):
     """Cut the search about 0 to one eigenvalue: a state with a negative eigenvalue beyond the nearest
     positive one then needs the shifts below the spectrum."""
@@ -171,8 +155,7 @@ def hmps_column():
     return model, critical_loads(model, k=3)
 
 
-HMPS_T = (0.5, 5.0, 9.25)
-PINNED_T = (0.5, 2.0, 4.5)  # pinned-pinned: the weak axis' second critical factor at 4 times the first  # measured critical factors 6.47, 58.5, 61.1 (ratios 9.04, 9.44): 0, 1, 2 negative
+HMPS_T = (0.5, 5.0, 9.25)  # measured critical factors 6.47, 58.5, 61.1 (ratios 9.04, 9.44): 0, 1, 2 negative
 
 
 def _hmps_dense(model, u):
@@ -202,7 +185,7 @@ def _hmps_monitor(model, states):
     """(mu_min per state, the monitor) of :class:`~hmps.analysis.tangent_monitor.HmpsStability` on the
     path's solves, made and run inside the path's thread policy as :func:`hmps.analysis.path.run_path`
     does (a PARDISO handle analysed under one MKL thread count and factorized under another crashed
-    MKL here: measured, a segmentation fault in the Cholesky of the pinned column at 2 -> 1 threads)."""
+    MKL here: measured, a segmentation fault in the Cholesky of a pinned column at 2 -> 1 threads)."""
     import hmps.analysis.tangent_monitor as tm
     from hmps.analysis.path import MONITOR_ACCEPT, HmpsPath
     from hmps.dynamics.integrator import kernel_threads
@@ -234,25 +217,3 @@ def test_hmps_monitor_reports_the_lowest(hmps_column, monkeypatch, cut):
     assert nearest[1] > 0 > mus[1]  # nearest zero positive, lowest negative
     assert (sum(st.shifts) > 0) == cut
 
-
-def test_hmps_count_on_the_constraint_set(monkeypatch):
-    """A column between mean-slab pins (:func:`_pinned_column`: 6 mean constraints): the free-DOF
-    tangent is indefinite where the admissible one is not, so the count comes from the LDL^T's
-    inertia and its border's Schur complement
-    (:class:`~hmps.analysis.tangent_monitor.ShiftedFactor`): it equals the dense count on the
-    constraint set, and mu_min the dense lowest there, at states with 0, 1 and 2 negative eigenvalues
-    (with the search about 0 cut to one eigenvalue, so the 1- and 2-negative states go through the
-    shifts)."""
-    import hmps.analysis.tangent_monitor as tm
-    from hmps.analysis.buckling import critical_loads
-    from studies.adapters import run_hmps
-    _one_nearest(monkeypatch, tm)
-    model = run_hmps.build_model(_pinned_column(), 0.005, 2.1)
-    assert len(model.mean_constraints) == 6
-    res = critical_loads(model, k=2)
-    states = [t * res.factors[0] * res.u0 for t in PINNED_T]
-    mus, st = _hmps_monitor(model, states)
-    w0 = _hmps_dense(model, np.zeros(3 * model.n))[0]
-    counts = _check([_hmps_dense(model, u) / w0 for u in states], mus, st.negative, 1e-4)
-    assert counts == [0, 1, 2] and st.negative == counts
-    assert sum(st.shifts) > 0

@@ -9,12 +9,10 @@ prestressed state over the unloaded one's, 1 unloaded, ``1 - P/P_cr`` on an Eule
 critical point, negative beyond.  ARPACK shift-invert about 0, ``K_T^-1`` applied by the path's
 MINRES on the factor tracked at u (a few iterations each; ~10-15 applications): where the tracked
 Cholesky passed, the eigenvalue nearest 0 is the lowest.  Where it failed (or was rejected), the
-lowest comes from :func:`continuum.monitor.lowest_eigenvalue`: the count c of negative eigenvalues on
-the admissible space from an LDL^T of the free-DOF tangent (:class:`ShiftedFactor`, one
-factorization, its border's Schur complement for the mean constraints), the c + 1 eigenvalues
-nearest 0 by shift-invert on that factor (its solves refined against the matrix-free tangent), and,
-unless c of them are negative, shifts below the spectrum (one factorization each, then
-shift-invert about the shift the same way).  The initial
+lowest comes from :func:`continuum.monitor.lowest_eigenvalue`: the negative pivots c of an LDL^T of
+the free-DOF tangent (:class:`ShiftedFactor`, one factorization), the c + 1 eigenvalues nearest 0,
+and, unless c of them are negative, shifts below the spectrum (one factorization each, then
+shift-invert about the shift with MINRES preconditioned by its factor, definite there).  The initial
 stiffness as the metric (``K_T phi = mu K0 phi``, tried first) is not objective: a rigid rotation
 of a slender member moves the K0-relative eigenvalues by O(rotation x length / depth) (measured on
 Lee's frame: 0.21 at 4 % of its first critical load), so only its sign means something there.
@@ -26,7 +24,7 @@ Cholesky but that MINRES finds indefinite (a nearly singular tangent, met in dou
 Lee's frame's limit point) is replaced by the unloaded tangent's (:meth:`TrackingFactor.reject`).
 """
 import numpy as np
-from scipy.sparse.linalg import ArpackNoConvergence, LinearOperator, eigsh
+from scipy.sparse.linalg import ArpackNoConvergence, LinearOperator, eigsh, minres
 
 from continuum.errors import NotConvergedError
 from continuum.monitor import lowest_eigenvalue
@@ -35,12 +33,6 @@ from linear_algebra.pardiso import PardisoError
 from ..static.preconditioners.direct import PardisoPreconditioner
 from ..static.tangent import TangentOperator
 from .buckling import Admissible
-
-
-REFINEMENTS = 4
-"""Refinement steps of a shifted-factor solve: the factor is of the assembled tangent, which equals the
-matrix-free one to round-off (1e-10 relative, tests/test_lowest_eigenvalue.py), so one or two steps
-reach the monitor's residual; four leave room for a nearly singular shift."""
 
 
 class TrackingFactor(PardisoPreconditioner):
@@ -91,38 +83,25 @@ class TrackingFactor(PardisoPreconditioner):
 
 
 class ShiftedFactor(PardisoPreconditioner):
-    """The double-precision factor of ``K_T(u) - sigma M`` (Bunch-Kaufman), the shift-invert operator of
-    :class:`HmpsStability` below the spectrum; :meth:`at` returns the count of eigenvalues below sigma
-    on the admissible space.
-
-    The count: the factor's negative pivots count those of the anchored free-DOF matrix ``A_a = A +
-    s E E^T`` (A = K_T - sigma M); with the border ``W = [E, C^T]`` and ``S = W^T A_a^-1 W - diag(1/s on
-    E, 0 on C)`` (:meth:`~hmps.static.preconditioners.direct.PardisoPreconditioner._border`), the matrix
-    ``B = [[A_a, W], [W^T, diag(1/s, 0)]]`` has the inertia of A_a plus that of -S (Haynsworth), and,
-    eliminating the anchor block (1/s > 0) first, k positive eigenvalues plus the inertia of the
-    constrained system ``[[A, C^T], [C, 0]]``, which is that of A on ``C x = 0`` plus (m, m, 0) for m
-    independent constraints (Gould).  So ``negatives = neg(A_a) + pos(S) - m``; the gauge motions
-    (zero on the constraint set, zero in S to its 1e-10 cut) count as neither."""
+    """The double-precision factor of ``K_T(u) - sigma M`` (Bunch-Kaufman: :meth:`at` returns its count
+    of negative pivots), the shift-invert operator of :class:`HmpsStability` below the spectrum."""
 
     def __init__(self, model, ea, mass):
         super().__init__(model, ea=ea, precision="double")
         self.mass_free = mass[self.chol.free]
-        self.constraints = 0 if self.W is None else self.W.shape[1] - self.n_anchor
 
     def at(self, u, sigma: float) -> int:
         self.chol.factorize(u, diagonal=-sigma * self.mass_free, indefinite=True)
         self._border()
-        if self.W is None:
-            return self.chol.negative
-        return self.chol.negative + self.border_positive - self.constraints
+        return self.chol.negative
 
 
 class HmpsStability:
     """``lowest(u, X0) -> (mu_min, X)`` of a particle model (flat 3n states) for a PathMonitor;
     ``solve(u, b)``: ``K_T(u)^-1 b`` to a tight tolerance (the path's MINRES on ``factor``, the
     :class:`TrackingFactor` it tracks at u).  ``negative``: the count of negative eigenvalues at
-    every monitored state (0 where the tracked Cholesky passed; else from the LDL^T of the free-DOF
-    tangent and its border, :class:`ShiftedFactor`)."""
+    every monitored state (0 where the tracked Cholesky passed; else the negative pivots of the
+    LDL^T of the free-DOF tangent, an upper bound of the count on the admissible space)."""
 
     def __init__(self, model, solve, factor, ea=None, seed: int = 0, tol: float = 1e-6, budget: int = 30,
                  accept: float = 1e-5):
@@ -137,24 +116,20 @@ class HmpsStability:
         self.applications, self.definite, self.negative, self.shifts = [], [], [], []
 
     def _shifted_inverse(self, u, KT, sigma):
-        """``b -> (K_T(u) - sigma M)^-1 b`` on the admissible space: the shifted factor's solve (the exact
-        inverse of the assembled matrix, definite or not) refined against the matrix-free operator
-        until the true relative residual is at most ``accept`` (:data:`REFINEMENTS` steps at most)."""
-        P = self.P
-        A = lambda x: P(KT(P(x))) - sigma * P(self.mass * P(x))
-        F = lambda r: P(self.shifted(P(r)))
+        """``b -> (K_T(u) - sigma M)^-1 b`` on the admissible space: MINRES preconditioned by the
+        shifted factor (definite: sigma is below the spectrum), to a true relative residual ``accept``."""
+        P, n = self.P, u.size
+        A = LinearOperator((n, n), matvec=lambda x: P(KT(P(x))) - sigma * P(self.mass * P(x)), dtype=float)
+        M = LinearOperator((n, n), matvec=lambda r: P(self.shifted(P(r))), dtype=float)
 
         def inverse(b):
             b = P(b)
-            y = F(b)
-            for _ in range(REFINEMENTS):
-                r = b - A(y)
-                true = np.linalg.norm(r) / max(np.linalg.norm(b), 1e-300)
-                if true <= self.accept:
-                    return y
-                y = y + F(r)
-            raise NotConvergedError(f"shifted tangent solve: relative residual {true:.2e} after {REFINEMENTS} "
-                                    "refinements", stats={"residual": true, "shift": sigma})
+            y, _ = minres(A, b, M=M, rtol=0.1 * self.accept, maxiter=200)
+            true = np.linalg.norm(b - A @ y) / max(np.linalg.norm(b), 1e-300)
+            if not true <= self.accept:
+                raise NotConvergedError(f"MINRES: shifted tangent solve reached a relative residual {true:.2e}",
+                                        stats={"residual": true, "shift": sigma})
+            return y
         return inverse
 
     def _nu(self, u, X0, definite=True):
@@ -174,8 +149,7 @@ class HmpsStability:
         v0 = P(self.factor(P(np.random.default_rng(self.seed).standard_normal(n)))) if X0 is None else X0[:, 0]
 
         def nearest(sigma, k):
-            shifted = sigma != 0.0 or not definite  # the shifted factor was made at sigma by negatives(sigma)
-            inverse = self._shifted_inverse(u, KT, sigma) if shifted else (lambda b: self.solve(u, P(b)))
+            inverse = (lambda b: self.solve(u, P(b))) if sigma == 0.0 else self._shifted_inverse(u, KT, sigma)
             try:
                 return eigsh(op(lambda x: P(KT(P(x)))), k=k, M=op(lambda x: P(self.mass * P(x))), sigma=sigma,
                              which="LM", v0=v0, OPinv=op(counted(inverse)), tol=self.tol, maxiter=self.budget,

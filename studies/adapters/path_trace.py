@@ -13,8 +13,8 @@ of the last converged state.  Every converged state gives one row:
 * ``mu_min``: the stability monitor's tangent eigenvalue (:mod:`continuum.monitor`: the lowest in
   the mass metric over the unloaded state's; negative past a critical point);
 * ``negative``: the count of negative tangent eigenvalues (FEM: the factor's inertia; HMPS: 0 where
-  the tracked Cholesky passed, else the inertia of an LDL^T and its constraint border:
-  :class:`hmps.analysis.tangent_monitor.ShiftedFactor`).
+  the tracked Cholesky passed, else the LDL^T count on the free DOFs, an upper bound on the
+  admissible space: :class:`hmps.analysis.tangent_monitor.HmpsStability`).
 
 :func:`first_limit`: the first limit point of such rows (the first local maximum of the load
 factor, refined by the parabola through it and its neighbours; a global maximum after a snap-back

@@ -241,7 +241,6 @@ class PardisoPreconditioner(Preconditioner):
         S = 0.5 * (S + S.T)
         w, V = np.linalg.eigh(S)
         keep = np.abs(w) > 1e-10 * np.abs(w).max()
-        self.border_positive = int(np.count_nonzero(keep & (w > 0)))
         self.Y = Y
         self.Sp = (V[:, keep] / w[keep]) @ V[:, keep].T
 
