@@ -18,7 +18,7 @@ Tolerances.  FEM: ARPACK at tol 1e-8 on exact factor solves gives the shift-inve
 ~1e-8 relative, so mu to 1e-8 (|mu| + |shift|/nu0); 1e-6 is asserted.  HMPS: ARPACK at tol 1e-6 with
 inverses applied to a true relative residual of 1e-5 (``MONITOR_ACCEPT``) perturbs the shift-inverted
 operator by ~1e-5 relative, so mu to ~1e-5 (|mu| + |shift|/nu0) <= 3e-5 |mu| here; 1e-4 relative is
-asserted (the dense reference is exact to round-off).
+asserted (the dense reference is exact to round-off; measured errors: FEM ~1e-9, HMPS ~1e-8).
 """
 import dataclasses
 
@@ -84,9 +84,9 @@ def test_a_count_that_never_reaches_zero_is_refused():
 
 # -- both solvers on a column past its first critical loads ------------------------------------
 
-def _column():
+def _column(supports="fixed-free"):
     from studies.scenes.columns import column
-    sc = column(length=0.2, supports="fixed-free")
+    sc = column(length=0.2, supports=supports)
     return dataclasses.replace(sc, size=(sc.size[0], 0.02, 0.01))  # 20 x 10 mm: the weak axis buckles first
 
 
@@ -159,9 +159,11 @@ HMPS_T = (0.5, 5.0, 9.25)  # measured critical factors 6.47, 58.5, 61.1 (ratios 
 
 
 def _hmps_dense(model, u):
-    """The dense pencil's eigenvalues: the row assembly of the tangent
+    """The dense pencil's eigenvalues on the admissible space: the row assembly of the tangent
     (:func:`~hmps.static.tangent.assemble_tangent_by_rows`, not the pattern fill the factors use),
-    checked against the matrix-free tangent the monitor's eigen-solves apply, on the free DOFs."""
+    checked against the matrix-free tangent the monitor's eigen-solves apply, on an orthonormal basis
+    Z of the free DOFs with ``C x = 0`` (the mean constraints; the supports leave no rigid motion)."""
+    from continuum.kinematics import free_rigid_modes
     from hmps.static.tangent import TangentOperator, assemble_tangent_by_rows
     free = np.flatnonzero(model.mask.ravel() > 0)
     K = assemble_tangent_by_rows(model, np.reshape(u, (model.n, 3)), model.ea).toarray()[np.ix_(free, free)]
@@ -170,34 +172,48 @@ def _hmps_dense(model, u):
         x = np.zeros(3 * model.n)
         x[free] = RNG.standard_normal(free.size)
         assert np.linalg.norm(KT(x)[free] - K @ x[free]) <= 1e-10 * np.linalg.norm(K @ x[free])
-    return _eigh(0.5 * (K + K.T), np.diag(np.repeat(model.density, 3)[free]))
+    M = np.repeat(model.density, 3)[free]
+    if not model.mean_constraints:
+        return _eigh(0.5 * (K + K.T), np.diag(M))
+    C = model.constraint_matrix()
+    assert free_rigid_modes(model.X0, model.mask.ravel() == 0, C).shape[1] == 0  # no gauge
+    Z = sl.null_space(C[:, free])
+    return _eigh(Z.T @ (0.5 * (K + K.T)) @ Z, Z.T @ (M[:, None] * Z))
+
+
+def _hmps_monitor(model, states):
+    """(mu_min per state, the monitor) of :class:`~hmps.analysis.tangent_monitor.HmpsStability` on the
+    path's solves, made and run inside the path's thread policy as :func:`hmps.analysis.path.run_path`
+    does (a PARDISO handle analysed under one MKL thread count and factorized under another crashed
+    MKL here: measured, a segmentation fault in the Cholesky of a pinned column at 2 -> 1 threads)."""
+    import hmps.analysis.tangent_monitor as tm
+    from hmps.analysis.path import MONITOR_ACCEPT, HmpsPath
+    from hmps.dynamics.integrator import kernel_threads
+    with kernel_threads(model), solver_threads():
+        hp = HmpsPath(model)
+        st = tm.HmpsStability(model, lambda u, b: hp.solve(u, b[:, None], MONITOR_ACCEPT)[:, 0], hp.factor,
+                              accept=MONITOR_ACCEPT)
+        try:
+            mus = [st.lowest(np.ravel(u))[0] for u in states]
+        finally:
+            st.release()
+            hp.release()
+    return mus, st
 
 
 @pytest.mark.parametrize("cut", [False, True])
 def test_hmps_monitor_reports_the_lowest(hmps_column, monkeypatch, cut):
     import hmps.analysis.tangent_monitor as tm
-    from hmps.analysis.path import MONITOR_ACCEPT, HmpsPath
-    from hmps.dynamics.integrator import kernel_threads
     model, res = hmps_column
     if cut:
         _one_nearest(monkeypatch, tm)
-    hp = HmpsPath(model)
-    st = tm.HmpsStability(model, lambda u, b: hp.solve(u, b[:, None], MONITOR_ACCEPT)[:, 0], hp.factor,
-                          accept=MONITOR_ACCEPT)
+    states = [t * res.factors[0] * res.u0 for t in HMPS_T]
+    mus, st = _hmps_monitor(model, states)
     w0 = _hmps_dense(model, np.zeros(3 * model.n))[0]
-    dense, mus, nearest = [], [], []
-    try:
-        with kernel_threads(model), solver_threads():  # the path's thread policy (hmps.analysis.path)
-            for t in HMPS_T:
-                u = (t * res.factors[0] * res.u0).ravel()
-                mus.append(st.lowest(u)[0])
-                w = _hmps_dense(model, u) / w0
-                dense.append(w)
-                nearest.append(w[np.argmin(np.abs(w))])
-    finally:
-        st.release()
-        hp.release()
+    dense = [_hmps_dense(model, u) / w0 for u in states]
+    nearest = [w[np.argmin(np.abs(w))] for w in dense]
     counts = _check(dense, mus, st.negative, 1e-4)
     assert counts == [0, 1, 2]
     assert nearest[1] > 0 > mus[1]  # nearest zero positive, lowest negative
     assert (sum(st.shifts) > 0) == cut
+
