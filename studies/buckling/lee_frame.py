@@ -38,7 +38,6 @@ import pandas as pd
 
 from continuum.continuation import limit_point
 from continuum.monitor import MU_TOL
-from hmps.analysis.stabilization_convention import kondo_factor
 
 from ..adapters.path_trace import first_limit
 from ..adapters.tasks_lee import fem_lee, hmps_lee, hmps_lee_dli
@@ -46,7 +45,7 @@ from ..harness.cases import Case
 from ..harness.records import select
 from ..harness.regression import FEM_RTOL, HMPS_RTOL, count, rel
 from ..harness.report import save_figure, write_table
-from ..settings import RE_FACTOR
+from ..settings import KONDO_EA, RE_FACTOR
 
 STUDY = "lee_frame"
 SMALL = {"length": 0.15, "load_at": 0.03}
@@ -54,18 +53,16 @@ SHORT = {"length": 0.3, "load_at": 0.06}
 FULL = {"length": 1.2, "load_at": 0.24}
 BEAM_LIMIT = 18.5  # P L^2 / EI at the first limit point of beam models (orientation only)
 DLI_RATIO = 1.2
-KONDO = kondo_factor(RE_FACTOR, "eq4", "continuum", "paired")
-"""Kondo et al.'s E_a = E in this code's convention (2.869 E): the stabilised HMPS beside E_a = 0."""
 DEPART = 0.05  # relative distance from the static path at which the dynamic one has left it
 
 
 def setting(quick: bool) -> dict:
     """Frames of the FEM, the FEM (element, h), HMPS (frame, l0, E_a / E), the stop criterion."""
     if quick:
-        return {"frames": (SMALL,), "fem": (("hexs2", 0.01),), "hmps": ((SMALL, 5e-3, 0.0), (SMALL, 5e-3, KONDO)),
+        return {"frames": (SMALL,), "fem": (("hexs2", 0.01),), "hmps": ((SMALL, 5e-3, 0.0), (SMALL, 5e-3, KONDO_EA)),
                 "until": "limit", "dli": False}
     return {"frames": (SMALL, SHORT, FULL), "fem": (("hexs2", 0.01), ("hex2", 0.01)),
-            "hmps": ((SMALL, 5e-3, 0.0), (SMALL, 5e-3, KONDO), (SHORT, 5e-3, 0.0)), "until": "snap-back",
+            "hmps": ((SMALL, 5e-3, 0.0), (SMALL, 5e-3, KONDO_EA), (SHORT, 5e-3, 0.0)), "until": "snap-back",
             "dli": False}  # DLI: see the module docstring (it inverts a particle)
 
 
