@@ -13,8 +13,11 @@ comparison is of the path's shape; the critical loads themselves are compared in
 tracking PARDISO factor; the project's load-stepped NK stops at the knee, see there) and the
 dynamic load increment (DLI: the load ramped over 10 periods of the column's first bending mode,
 then held; MPS viscosity 500 m/s x l0).  FEM: HexS2, Newton load steps, h = 10 and 5 mm.  Every
-path reports the lowest tangent eigenvalue at every step (:mod:`continuum.monitor`); an
-imperfect column has no critical point, so no event is expected.
+path reports the lowest tangent eigenvalue at every step (:mod:`continuum.monitor`).  In its plane
+the imperfect column has no critical point; measured (full set), every path's lowest eigenvalue
+falls just below zero from 1.25-1.3 P_cr on (-0.4 to -0.5 % of the unloaded one at 1.5 P_cr) and
+the monitor flags it once: the square section bends equally about both axes, so the plane of the
+buckled shape is nearly free to turn (which mode it is has not been checked).
 
     python -m studies run postbuckling [--quick]
 """
