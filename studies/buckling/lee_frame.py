@@ -219,7 +219,7 @@ def report(records, quick: bool):
                     f"{dli.get('DLI departs from the static path at [N]', np.nan) / 1e3:.4g} kN and lands at down = "
                     f"{dli['DLI final down [m]']:.4g} m.")
     note = ("Lee's frame, steel, section 20 mm (in plane) x 30 mm, mean-slab hinge pins; 'limit': the parabola through "
-            "the load's maximum along the arc length; 'snap-back': the maximum of the load point's downward "
+            "the load's first local maximum along the arc length; 'snap-back': the maximum of the load point's downward "
             "displacement after the limit; mu_min: the tangent's lowest eigenvalue in the mass metric over the "
             "unloaded one's (the out-of-plane mode's where it is the lowest); negative: the count of negative tangent "
             "eigenvalues.")
