@@ -11,6 +11,8 @@
 * :mod:`.tasks_invariance` - answers on 1 and 2 threads and mirrored
 * :mod:`.tasks_buckling`   - linearised buckling of a scene in both solvers (critical factors, modes)
 * :mod:`.tasks_paths`      - post-buckling load paths of both solvers with their stability
+* :mod:`.tasks_lee`        - Lee's frame: arc-length paths of both solvers, the HMPS dynamic load increment
+* :mod:`.path_trace`       - one arc-length path as rows (load factor, arc length, read-outs, stability)
 
 A task may also live beside its study (its cache key follows the code it runs,
 :mod:`studies.harness.fingerprint`).

@@ -13,6 +13,7 @@ import math
 
 import numpy as np
 
+from continuum.errors import DivergenceError
 from hmps.static import solve_static
 
 from ..harness.progress import current as current_progress
@@ -81,24 +82,38 @@ def member_period(sc, length: float) -> float:
     return 2.0 * length ** 2 / math.pi * math.sqrt(rhoA / EI)
 
 
-def hmps_lee_dli(scene_args: dict, l0: float, load_ratio: float = 1.2, ea: float = 0.0, re_factor: float = 2.1,
+def hmps_lee_dli(scene_args: dict, l0: float, load: float, ea: float = 0.0, re_factor: float = 2.1,
                  ramp_periods: float = 5.0, nu_per_l0: float = 500.0, history_points: int = 400) -> dict:
-    """The HMPS dynamic load increment on Lee's frame: the load ramped to ``load_ratio`` times the
-    beam-model limit load (``theory["beam_limit_load"]``) over ``ramp_periods`` member periods
-    (:func:`member_period`), then held; viscosity ``nu_per_l0 l0``.  Returns the history of the
-    load and of ``down`` and ``across`` against time, and the settled state's read-outs."""
+    """The HMPS dynamic load increment on Lee's frame: the load ramped to ``load`` (P L^2 / EI, the
+    frame's load unit ``theory["EI_over_L2"]``) over ``ramp_periods`` member periods
+    (:func:`member_period`), then held; viscosity ``nu_per_l0 l0``.
+
+    Under load control a run loaded past the limit load cannot stay on the path: it either comes to
+    rest on a remote branch or blows up.  Both are outcomes of the experiment, recorded as such:
+    ``outcome`` "settled" (the history of the load and of ``down`` against time, the settled
+    state's read-outs) or "diverged" (the run stopped with the integrator's diagnosis, a particle
+    inverted or the state non-finite: its message, the step and time it stopped and the load then;
+    no settled state).  A run that neither settles nor blows up within its step budget raises
+    :class:`~continuum.errors.NotConvergedError` as any static solve."""
     sc = lee_frame(**scene_args)
     whole_cells(sc, l0)
     model = run_hmps.build_model(sc, l0, re_factor, ea=ea)
-    peak = load_ratio * sc.theory["beam_limit_load"]
+    peak = load * sc.theory["EI_over_L2"]
     model.fext *= peak / _force(sc)
     mon = run_hmps.displacement_monitor(model, sc.readouts["down"])
     ramp = ramp_periods * member_period(sc, scene_args.get("length", 1.2))
-    res = solve_static(model, mon, method="dli", ramp_time=ramp, nu_mps=nu_per_l0 * l0, progress=current_progress())
+    common = {"peak": peak, "ramp_time": ramp, "particles": int(model.n), "theory": sc.theory}
+    try:
+        res = solve_static(model, mon, method="dli", ramp_time=ramp, nu_mps=nu_per_l0 * l0,
+                           progress=current_progress())
+    except DivergenceError as exc:
+        stats = dict(exc.stats or {})
+        t = float(stats.get("t", math.nan))
+        return {"outcome": "diverged", "diagnosis": str(exc), "stopped_at": {"step": stats.get("steps"), "t": t,
+                "load": peak * min(t / ramp, 1.0)}, **common}
     k = np.unique(np.linspace(0, len(res.history) - 1, history_points).astype(int))
     t = (k + 1) * res.dt
     final = run_hmps.read(model, sc, res.u)
-    return {"history": {"t": t.tolist(), "load": (peak * np.minimum(t / res.ramp_time, 1.0)).tolist(),
-                        "down": (-np.asarray(res.history)[k]).tolist()},
-            "peak": peak, "final": {k_: float(v) for k_, v in final.items()}, "stats": res.stats,
-            "particles": int(model.n), "theory": sc.theory}
+    return {"outcome": "settled", "history": {"t": t.tolist(), "load": (peak * np.minimum(t / res.ramp_time, 1.0)).tolist(),
+                                              "down": (-np.asarray(res.history)[k]).tolist()},
+            "final": {k_: float(v) for k_, v in final.items()}, "stats": res.stats, **common}
