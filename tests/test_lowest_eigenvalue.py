@@ -16,9 +16,10 @@
 
 Tolerances.  FEM: ARPACK at tol 1e-8 on exact factor solves gives the shift-inverted Ritz value to
 ~1e-8 relative, so mu to 1e-8 (|mu| + |shift|/nu0); 1e-6 is asserted.  HMPS: ARPACK at tol 1e-6 with
-inverses applied to a true relative residual of 1e-5 (``MONITOR_ACCEPT``) perturbs the shift-inverted
-operator by ~1e-5 relative, so mu to ~1e-5 (|mu| + |shift|/nu0) <= 3e-5 |mu| here; 1e-4 relative is
-asserted (the dense reference is exact to round-off; measured errors: FEM ~1e-9, HMPS ~1e-8).
+inverses applied to a true relative residual of 1e-4 (``MONITOR_ACCEPT``) perturbs the shift-inverted
+operator by ~1e-4 relative, so mu to ~1e-4 (|mu| + |shift|/nu0) <= 3e-4 |mu| here; 1e-3 relative is
+asserted (the dense reference is exact to round-off; measured errors: FEM ~1e-9, HMPS ~1e-8; it was
+1e-4 with the former accept of 1e-5).
 """
 import dataclasses
 
@@ -212,7 +213,7 @@ def test_hmps_monitor_reports_the_lowest(hmps_column, monkeypatch, cut):
     w0 = _hmps_dense(model, np.zeros(3 * model.n))[0]
     dense = [_hmps_dense(model, u) / w0 for u in states]
     nearest = [w[np.argmin(np.abs(w))] for w in dense]
-    counts = _check(dense, mus, st.negative, 1e-4)
+    counts = _check(dense, mus, st.negative, 1e-3)
     assert counts == [0, 1, 2]
     assert nearest[1] > 0 > mus[1]  # nearest zero positive, lowest negative
     assert (sum(st.shifts) > 0) == cut

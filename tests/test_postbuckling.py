@@ -13,6 +13,7 @@ import pytest
 
 from studies.adapters.tasks_paths import fem_postbuckling, hmps_postbuckling
 from studies.buckling import postbuckling as study
+from studies.settings import KONDO_EA
 
 ARGS = study.ARGS
 
@@ -26,9 +27,11 @@ def test_fem_path_within_one_percent_of_the_elastica_at_30_degrees():
     assert _at_30(res) == pytest.approx(1.0, abs=0.01)
 
 
-def test_hmps_path_within_one_percent_of_the_elastica_at_30_degrees():
+@pytest.mark.parametrize("ea", [0.0, KONDO_EA], ids=["paper", "kondo"])
+def test_hmps_path_within_one_percent_of_the_elastica_at_30_degrees(ea):
     """HMPS Newton–Krylov at 5 mm (4 particles across, the coarsest spacing the scene's bounds
-    allow): its own critical load is far below the FEM's (0.81 of it at 3.33 mm, postbuckling), but
-    the path's shape is the elastica's."""
-    res = hmps_postbuckling("column", ARGS, l0=5e-3, steps=12)
+    allow), the paper's method (E_a = 0) and Kondo's E_a = E: at E_a = 0 its own critical load is far
+    below the FEM's (0.81 of it at 3.33 mm, postbuckling), but the path's shape is the elastica's
+    either way."""
+    res = hmps_postbuckling("column", ARGS, l0=5e-3, steps=12, ea=ea)
     assert _at_30(res) == pytest.approx(1.0, abs=0.01)

@@ -44,11 +44,15 @@ is at most ``accept`` (1e-7: Newton then converges as with exact solves; the sin
 factor, where used, makes the preconditioned residual a poor measure of the true one, measured 1e-9 -> 1e-6)."""
 
 
-MONITOR_ACCEPT = 1e-5
-"""True relative residual of the stability monitor's shift-invert solves: near a critical point
-K_T is nearly singular, and MINRES stalls at a few 1e-7 (4.9e-7 measured on the imperfect 0.4 m
-column at 3.3 mm); 1e-5 is chosen two decades below the monitor's flag threshold MU_TOL = 1e-3
-(Newton's own solves keep ``accept``)."""
+MONITOR_ACCEPT = 1e-4
+"""True relative residual of the stability monitor's shift-invert solves.  Near a critical point K_T
+is nearly singular and MINRES stalls: at a few 1e-7 on the imperfect 0.4 m column at 3.3 mm (E_a = 0),
+at 1.04e-5 with Kondo's E_a = E (30 load steps, one thread, at 1.25-1.3 P_cr where mu_min is 2.6e-3 -
+1.7e-3 of the unloaded one; measured), which the former 1e-5 refused.  A solve to a true relative
+residual eta applies K_T^-1 with an error of at most eta ||K_T^-1||, so the dominant Ritz value of the
+shift-invert operator (1 / the eigenvalue nearest the shift) moves by at most eta relative: 1e-4
+moves mu_min by at most ~1e-4 (|mu_min| + |shift| / nu0), a decade below the monitor's flag
+threshold MU_TOL = 1e-3 even at a shifted solve.  Newton's own solves keep ``accept``."""
 
 
 FACTOR_PRECISION = "double"

@@ -41,13 +41,16 @@ def _path_record(values: dict, ratio: float) -> dict:
 
 def hmps_postbuckling(scene: str, scene_args: dict, l0: float, load_ratio: float = 1.5, steps: int = 30,
                       imperfection: float = 1e-3, method: str = "nk", re_factor: float = 2.1,
-                      ramp_periods: float = 10.0, nu_per_l0: float = 500.0, history_points: int = 300) -> dict:
+                      ramp_periods: float = 10.0, nu_per_l0: float = 500.0, history_points: int = 300,
+                      ea: float = 0.0) -> dict:
     """HMPS path of the imperfect column (``method`` "nk": ``steps`` load steps, each recorded and
     monitored; "dli": the dynamic load increment, its tip deflection against time, the ramp over
-    ``ramp_periods`` periods of the unloaded column's first bending mode, viscosity ``nu_per_l0 l0``)."""
+    ``ramp_periods`` periods of the unloaded column's first bending mode, viscosity ``nu_per_l0 l0``);
+    stabilisation ``ea`` (in units of E; 0 is the paper's method) in the critical load, the path and
+    the stability monitor alike."""
     sc = SCENES[scene](**scene_args)
     whole_cells(sc, l0)
-    perfect = run_hmps.build_model(sc, l0, re_factor)
+    perfect = run_hmps.build_model(sc, l0, re_factor, ea=ea)
     buck = hmps_critical_loads(perfect, k=2)
     tip = perfect.particles_in(sc.readouts["tip_z"].region)
     phi = plane_mode(perfect.X0, buck.modes, tip)

@@ -16,9 +16,10 @@ section: L/d = 7.5) through the limit point only, FEM HexS2 h = 10 mm and HMPS l
 and E), and the dynamic load increment of the stabilised model just below and just past its limit.
 Full: the small frame, a short one (L = 0.3 m, L/d = 15) and the frame itself (L = 1.2 m) by FEM
 (HexS2 h = 10 mm, 2 x 3 elements over the section, and Hex2 on the same mesh as the element
-check), HMPS l0 = 5 mm at E_a = 0 and E on the small frame and at E_a = 0 on the short one (the frame
-itself, 11.6k particles, would cost ~1 min an arc-length step here: not run), each through the
-snap-back; HMPS's spacing convergence on the small frame (:data:`REFINE`: l0 = 10, 5 and 3.33 mm,
+check), HMPS l0 = 5 mm at E_a = 0 and E on the small frame and at E_a = 0 on the short one, each
+through the snap-back (the frame itself is not run by HMPS: at l0 = 10 mm, 2 particles over the depth
+and 1452 particles, its first 4 arc-length steps took 73 s here, ~100 MINRES iterations a solve, so
+~20 min to the snap-back for an answer two particles deep; at 5 mm, 11.6k particles, minutes a step); HMPS's spacing convergence on the small frame (:data:`REFINE`: l0 = 10, 5 and 3.33 mm,
 2, 4 and 6 particles over the depth, both E_a, through the limit point): the observed order of
 the limit load and its Richardson limit over FEM's; and the FEM's own mesh error there (HexS2
 at h = 5 mm beside 10 mm, through the limit point).

@@ -9,10 +9,11 @@ the tip rotation, the tip deflection and the shortening of the inextensible elas
 (clamp face to the load's centroid), up to 1.5 P_cr (99 degrees).  Each solver is normalised by
 its own critical load (linearised buckling of the perfect column, same discretisation), so the
 comparison is of the path's shape; the critical loads themselves are compared in
-``buckling_columns``.  HMPS: Newton–Krylov load steps (:mod:`hmps.analysis.path`: MINRES on a
+``buckling_columns``.  HMPS, at E_a = 0 (the paper's method) and at Kondo's E_a = E side by side:
+Newton–Krylov load steps (:mod:`hmps.analysis.path`: MINRES on a
 tracking PARDISO factor; the project's load-stepped NK stops at the knee, see there) and the
 dynamic load increment (DLI: the load ramped over 10 periods of the column's first bending mode,
-then held; MPS viscosity 500 m/s x l0).  FEM: HexS2, Newton load steps, h = 10 and 5 mm.  Every
+then held; MPS viscosity 500 m/s x l0; at E_a = 0 only).  FEM: HexS2, Newton load steps, h = 10 and 5 mm.  Every
 path reports the lowest tangent eigenvalue at every step (:mod:`continuum.monitor`).  In its plane
 the imperfect column has no critical point; measured (full set), every path's lowest eigenvalue
 falls just below zero from 1.25-1.3 P_cr on (-0.4 to -0.5 % of the unloaded one at 1.5 P_cr) and
@@ -35,7 +36,7 @@ from ..harness.records import select
 from ..harness.regression import FEM_RTOL, HMPS_RTOL, rel
 from ..harness.report import save_figure, write_table
 from ..scenes.columns import SLAB
-from ..settings import RE_FACTOR
+from ..settings import KONDO_EA, RE_FACTOR
 
 STUDY = "postbuckling"
 LENGTH = 0.4
@@ -46,17 +47,21 @@ ANGLES = (30.0, 60.0, 90.0)  # tip rotations [deg] at which the paths are compar
 
 
 def setting(quick: bool) -> dict:
+    """HMPS spacings and E_a / E of the load-stepped paths, FEM refinements of h = 10 mm, load steps,
+    spacings of the DLI (E_a = 0: ~22 min of explicit steps at 3.33 mm, measured; not repeated
+    stabilised)."""
     if quick:
-        return {"spacings": (20e-3 / 6,), "refines": (1,), "steps": 12, "dli": ()}
-    return {"spacings": (20e-3 / 6, 2.5e-3), "refines": (1, 2), "steps": 30, "dli": (20e-3 / 6,)}
+        return {"spacings": (20e-3 / 6,), "eas": (0.0, KONDO_EA), "refines": (1,), "steps": 12, "dli": ()}
+    return {"spacings": (20e-3 / 6, 2.5e-3), "eas": (0.0, KONDO_EA), "refines": (1, 2), "steps": 30,
+            "dli": (20e-3 / 6,)}
 
 
 def cases(quick: bool):
     st = setting(quick)
     common = dict(scene="column", scene_args=ARGS, load_ratio=LOAD_RATIO)
     out = [Case(STUDY, fem_postbuckling, dict(common, h=0.01, refine=r, steps=st["steps"])) for r in st["refines"]]
-    out += [Case(STUDY, hmps_postbuckling, dict(common, l0=l0, steps=st["steps"], re_factor=RE_FACTOR))
-            for l0 in st["spacings"]]
+    out += [Case(STUDY, hmps_postbuckling, dict(common, l0=l0, steps=st["steps"], re_factor=RE_FACTOR, ea=ea))
+            for l0 in st["spacings"] for ea in st["eas"]]
     out += [Case(STUDY, hmps_postbuckling, dict(common, l0=l0, method="dli", re_factor=RE_FACTOR)) for l0 in st["dli"]]
     return out
 
@@ -93,7 +98,8 @@ def label(rec) -> str:
     p = rec["params"]
     if "h" in p:
         return f"FEM hexs2 h = {p['h'] / p['refine'] * 1e3:.3g} mm"
-    return f"HMPS {'DLI' if p.get('method') == 'dli' else 'NK'} l0 = {p['l0'] * 1e3:.3g} mm"
+    return (f"HMPS {'DLI' if p.get('method') == 'dli' else 'NK'} l0 = {p['l0'] * 1e3:.3g} mm, "
+            f"E_a = {p.get('ea', 0.0):g} E")
 
 
 def summarize(records):
