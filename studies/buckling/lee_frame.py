@@ -45,7 +45,7 @@ import numpy as np
 import pandas as pd
 
 from continuum.continuation import limit_point
-from continuum.convergence import richardson
+from continuum.convergence import fit_order, richardson
 from continuum.monitor import MU_TOL
 
 from ..adapters.path_trace import first_limit
@@ -119,7 +119,8 @@ def label(rec) -> str:
     L = p["scene_args"]["length"]
     if "h" in p:
         return f"FEM {p['element']} h = {p['h'] / p.get('refine', 1) * 1e3:g} mm, L = {L:g} m"
-    return f"HMPS l0 = {p['l0'] * 1e3:g} mm, E_a = {p['ea']:g} E, L = {L:g} m"
+    dli = " DLI" if "load" in p else ""  # the dynamic load increment's parameters hold its load
+    return f"HMPS{dli} l0 = {p['l0'] * 1e3:g} mm, E_a = {p['ea']:g} E, L = {L:g} m"
 
 
 def path_frame(res) -> pd.DataFrame:
@@ -199,8 +200,7 @@ def dli_summary(records) -> pd.DataFrame:
     rows = []
     for rec in select(records, hmps_lee_dli):
         res, p = rec["result"], rec["params"]
-        row = {"solver": f"HMPS DLI l0 = {p['l0'] * 1e3:g} mm, E_a = {p['ea']:g} E, L = {p['scene_args']['length']:g} m",
-               "L [m]": p["scene_args"]["length"], "size": res["particles"], "DLI load P L^2/EI": p["load"],
+        row = {"solver": label(rec), "L [m]": p["scene_args"]["length"], "size": res["particles"], "DLI load P L^2/EI": p["load"],
                "DLI outcome": res["outcome"], "wall [s]": rec["wall_time"]}
         static = static_of(records, rec)
         rising = None
@@ -208,21 +208,20 @@ def dli_summary(records) -> pd.DataFrame:
             df = path_frame(static["result"])
             lim = first_limit(df.to_dict("records"))
             rising = df.iloc[:lim["index"] + 1] if lim is not None else None
-        if rising is not None:
+        if rising is not None:  # the path's rows start at its first step: the unloaded state (0, 0) before them
+            load_s, down_s = np.r_[0.0, rising["P [N]"]], np.r_[0.0, rising["down"]]
             limit = lim["load_factor"] * static["result"]["force"]  # as landmarks(): the parabola's maximum
             row.update({"static limit load [N]": limit, "DLI load / static limit": res["peak"] / limit})
             if res["peak"] < limit:
-                row["static down at the DLI load [m]"] = float(np.interp(res["peak"], np.r_[0.0, rising["P [N]"]],
-                                                                         np.r_[0.0, rising["down"]]))
+                row["static down at the DLI load [m]"] = float(np.interp(res["peak"], load_s, down_s))
         if res["outcome"] == "settled":
             row.update({"DLI final down [m]": res["final"]["down"], "DLI final across [m]": res["final"]["across"]})
             if "static down at the DLI load [m]" in row:
                 row["DLI down / static down"] = row["DLI final down [m]"] / row["static down at the DLI load [m]"]
-            if rising is not None and res["peak"] > limit:  # the rows start at the first step: (0, 0) before it
+            if rising is not None and res["peak"] > limit:
                 load, down = np.asarray(res["history"]["load"]), np.asarray(res["history"]["down"])
-                ref = np.interp(load, np.r_[0.0, rising["P [N]"]], np.r_[0.0, rising["down"]], right=np.nan)
-                scale = float(rising["down"].iloc[-1])
-                off = np.flatnonzero((load < res["peak"]) & ~(np.abs(down - ref) <= DEPART * scale))
+                ref = np.interp(load, load_s, down_s, right=np.nan)
+                off = np.flatnonzero((load < res["peak"]) & ~(np.abs(down - ref) <= DEPART * down_s[-1]))
                 row["DLI leaves the static path at [N]"] = float(load[off[0]]) if off.size else np.nan
         else:
             row.update({"DLI stopped at load [N]": res["stopped_at"]["load"], "DLI diagnosis": res["diagnosis"]})
@@ -243,7 +242,7 @@ def refinement(table: pd.DataFrame) -> pd.DataFrame:
             continue
         h, f = grp["spacing [mm]"].to_numpy(), grp["limit / FEM hexs2"].to_numpy()
         k = grp.index[0]
-        table.loc[k, "order of the error to FEM (two finest)"] = np.log((f[1] - 1) / (f[0] - 1)) / np.log(h[1] / h[0])
+        table.loc[k, "order of the error to FEM (two finest)"] = fit_order(h[:2], f[:2] - 1.0).order
         if len(grp) >= 3:
             rich = richardson(h, f)
             table.loc[k, ["observed order", "Richardson limit / FEM hexs2", "GCI (finest)"]] = (
@@ -264,7 +263,7 @@ def plot(records, table):
     for rec in select(records, hmps_lee_dli):
         res, p = rec["result"], rec["params"]
         L, E = p["scene_args"]["length"], res["theory"]["EI_over_L2"]
-        name = f"HMPS DLI l0 = {p['l0'] * 1e3:g} mm, E_a = {p['ea']:g} E, to {p['load']:g}"
+        name = f"{label(rec)}, to {p['load']:g}"
         if res["outcome"] == "settled":
             h = res["history"]
             line, = axes[0].plot(np.asarray(h["down"]) / L, np.asarray(h["load"]) / E, ":", lw=1,
